@@ -51,36 +51,48 @@ def _explorers() -> dict:
     }
 
 
-def _frame(explorer) -> None:
-    """One slider move: every slider nudged a little (inside its range), one PNG frame."""
-    values = {}
-    for name, spec in explorer.sliders().items():
-        lo, hi = spec.lo, spec.hi
-        values[name] = min(hi, max(lo, spec.value * 1.05 if spec.value else lo + 0.05 * (hi - lo)))
-    explorer.update(**values)
-    explorer.render_png()
-    explorer.update(**explorer.defaults())
-    explorer.render_png()
+def _step(slider, sign: int) -> None:
+    """Move an ipywidgets slider one step (one arrow-key press), as the browser does; this runs the
+    widget's ``refresh`` (update, description, PNG into the image)."""
+    if hasattr(slider, "base"):           # FloatLogSlider: the step is in the exponent
+        lo, hi = slider.base ** slider.min, slider.base ** slider.max
+        slider.value = min(hi, max(lo, slider.value * slider.base ** (sign * slider.step)))
+    else:
+        slider.value = min(slider.max, max(slider.min, slider.value + sign * slider.step))
 
 
 def _benchmarks() -> dict:
-    made = {}
+    """One benchmark per slider of every explorer: two moves (one step up, one back) of the live widget."""
+    made: dict = {}
 
-    def bench(name, factory):
+    def box(name):
+        if name not in made:
+            made[name] = _explorers()[name]().widget()     # warmed up, captions as the HTML text
+        return made[name]
+
+    def bench(name, slider):
         def run():
-            if name not in made:
-                made[name] = factory()
-            _frame(made[name])
+            s = box(name).sliders[slider]
+            _step(s, 1)
+            _step(s, -1)
         return run
 
-    return {f"slider_frame_x2 {name}": bench(name, f) for name, f in _explorers().items()}
+    slider_names = {"00 frames": ("pitch", "roll", "yaw"),
+                    "01 error terms": ("arw_deg_sqrt_h", "bias_instability_deg_h", "dt_s"),
+                    "02 Allan of a record": ("sample_time", "length_fraction"),
+                    "05 ARW": ("arw_deg_sqrt_h", "latitude_deg"), "07 alignment": ("amplitude_deg", "align_time_s"),
+                    "08b coning": ("cone_freq_hz", "dt_ms", "half_angle_deg"), "11 detection": ("threshold", "size"),
+                    "12 dwell": ("dwell_s", "arw_deg_sqrt_h")}
+    return {f"slider_frame_x2 {name} / {slider}": bench(name, slider)
+            for name, sliders in slider_names.items() for slider in sliders}
 
 
 BENCHMARKS = _benchmarks()
 
 
 def python_side(repeat: int = 5) -> dict[str, float]:
-    """Median ms of one frame (update + PNG) per explorer, timed by the benchmark runner's own loop."""
+    """Median ms of one slider move (update + description + PNG) per explorer, timed by the benchmark
+    runner's own loop."""
     return {name.split(" ", 1)[1]: time_callable(fn, repeat, 0.2).median / 2 * 1e3 for name, fn in BENCHMARKS.items()}
 
 
@@ -91,13 +103,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.run:
         subprocess.run([sys.executable, "-m", "pytest", "tests/browser/test_notebooks_in_browser.py", "-q",
                         "-p", "no:cacheprovider"], cwd=ROOT)
-    print("Python side: one slider frame (update + PNG), median of 5")
+    print("Python side: one slider move in the live widget (update + description + PNG), median of 5")
     for name, ms in python_side().items():
-        print(f"  {name:24s} {ms:7.1f} ms")
+        print(f"  {name:46s} {ms:7.1f} ms")
     if not LATENCY.is_file():
         print(f"\nno browser latencies: {LATENCY} is missing (run with --run, or the browser tests first)")
         return 0
-    print("\nBrowser: key press -> new image decoded (median / p90 of 5 presses; one drag), target < 100 / 150 ms")
+    print("\nBrowser: key press -> new image decoded (median / p90 of the presses; one drag), target < 100 / 150 ms")
     for nb, sliders in json.loads(LATENCY.read_text(encoding="utf-8")).items():
         for s in sliders:
             flag = "" if s["median_ms"] < 100 and s["p90_ms"] < 150 else "   <- over target"

@@ -35,6 +35,12 @@ def test_commands_of_both_jobs(tmp_path):
     py = tmp_path / "python"
     assert run.command("test", ["-k", "x"], py) == [str(py), "-m", "pytest", "-n", "2", "--dist", "loadscope", "-k", "x"]
     assert run.command("reproduce", ["--only", "02"], py) == [str(py), "-m", "fogbook", "reproduce", "--only", "02"]
+    # no selection: everything but the browser tests on two workers, then the browser tests alone
+    assert run.commands("test", [], py) == [
+        [str(py), "-m", "pytest", "-n", "2", "--dist", "loadscope", "-m", "not browser"],
+        [str(py), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"]]
+    assert run.commands("test", ["-k", "x"], py) == [run.command("test", ["-k", "x"], py)]
+    assert run.commands("reproduce", [], py) == [run.command("reproduce", [], py)]
     with pytest.raises(ValueError, match="job must be"):
         run.command("build", [], py)
 

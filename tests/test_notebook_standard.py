@@ -7,6 +7,8 @@
   a book value is the book's own number, never our input or fit.
 * No ``evaluate`` call passes a literal verdict (a string criterion or ``verdict=``).
 * Notebook 00's text names only notebooks and fogbook paths that exist.
+* An explorer that gives both a static figure and a widget shows the static figure first (the widget's
+  first slider move would otherwise lay the figure out again: ``fogbook.viz.explorer``).
 
 These are static scans of the notebook JSON (no kernel): the code cells are parsed with ``ast``
 after dropping IPython magics.
@@ -104,6 +106,26 @@ def test_every_book_value_is_the_books_or_the_claim_is_a_model_check(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_no_literal_verdicts(path):
     assert literal_verdicts(path) == []
+
+
+def _explorer_calls(path: Path, method: str) -> dict[str, int]:
+    """Name -> index of the first code cell calling ``name.<method>(...)``."""
+    found: dict[str, int] = {}
+    for i, cell in enumerate(_cells(path)):
+        if cell.cell_type != "code":
+            continue
+        for node in ast.walk(_code_tree(cell.source)):
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == method
+                    and isinstance(node.func.value, ast.Name)):
+                found.setdefault(node.func.value.id, i)
+    return found
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_static_figure_comes_before_the_widget_of_the_same_explorer(path):
+    static, live = _explorer_calls(path, "static_figure"), _explorer_calls(path, "widget")
+    late = {name: (static[name], live[name]) for name in static.keys() & live.keys() if static[name] > live[name]}
+    assert not late, f"{path.name}: static_figure() after widget() (cells) for {late}"
 
 
 def test_notebook_00_names_only_existing_notebooks_and_paths():

@@ -44,3 +44,34 @@ def test_figures_return_figures():
     figs = [va.fig_instantaneous(t, e), va.fig_self_align_flow(), va.fig_gravity_cone(),
             va.fig_sampling(study.sampling_study(fs=(20.0, 40.0), n_samples=(1,), duration=40.0))]
     assert all(isinstance(f, Figure) for f in figs)
+
+
+def test_explorer_cached_runs_equal_aligning_the_first_T_seconds(explorer):
+    """The explorer reads the errors off each amplitude's whole-record history (every 30 s) or aligns the
+    first T s once; both must be exactly what aligning the first T s of the record gives."""
+    from fogbook import alignment as al
+    from fogbook.rotation import dcm_from_quat
+    from fogbook.units import DEG
+
+    for amplitude, T in ((2.0, 120.0), (3.5, 70.0), (0.0, 30.0), (10.0, 300.0)):
+        r = explorer.update(amplitude_deg=amplitude, align_time_s=T)
+        truth, data, _ = explorer._runs(amplitude)
+        n = int(round(T * explorer.fs))
+        for m in study.METHODS:
+            direct = study.run_method(m, data.dtheta[:n], data.dv[:n], data.dt, 34.0 * DEG)
+            # 1e-9 rad (2e-4 arcsec): after 30 s gravity has turned ~0.1 deg in inertial space, so the Wahba
+            # fit is ill-conditioned and the rounding of a batched SVD against a single one grows to ~2e-10
+            np.testing.assert_allclose(r.errors[m], al.attitude_error(direct.C_bn, dcm_from_quat(truth.q_bn[n])),
+                                       rtol=0, atol=1e-9)
+        x, _ = explorer._lines["sway"].get_data()
+        assert x[-1] == pytest.approx(T) and np.all(np.diff(x) > 0)
+
+
+def test_warm_up_simulates_every_amplitude_position():
+    ex = va.AlignmentExplorer(fs=5.0)
+    ex.warm_up()
+    spec = ex.sliders()["amplitude_deg"]
+    assert len(ex._cache) == int(round((spec.hi - spec.lo) / spec.step)) + 1
+    n_cached = len(ex._cache)
+    ex.update(amplitude_deg=7.5, align_time_s=50.0)
+    assert len(ex._cache) == n_cached       # a slider move simulates nothing

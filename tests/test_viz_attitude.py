@@ -112,9 +112,16 @@ def test_blitted_redraw_gives_the_full_redraw_picture():
     ex.fig.canvas.draw()
     full = _rgba(ex)
     assert np.count_nonzero(np.abs(blit - full).max(axis=-1)) <= 50
-    # a y-range change (alpha 1 -> 8 deg: 64x the drift) rebuilds the background with the new ticks
-    ylim0 = ex._axes[0].get_ylim()
+    # alpha 1 -> 8 deg (64x the drift) stays inside the sticky limits: the background is reused
+    ylim0, background = ex._axes[0].get_ylim(), ex._background
     ex.update(10.0, 5.0, 8.0)
+    ex.draw()
+    assert ex._axes[0].get_ylim() == ylim0 and ex._background is background
+    blit = _rgba(ex)
+    ex.fig.canvas.draw()
+    assert np.count_nonzero(np.abs(blit - _rgba(ex)).max(axis=-1)) <= 50
+    # T 5 -> 0.5 ms at alpha 0.05 deg leaves them: the background is rebuilt with the new ticks
+    ex.update(10.0, 0.5, 0.05)
     assert ex._axes[0].get_ylim() != ylim0
     ex.draw()
     blit = _rgba(ex)
@@ -205,3 +212,19 @@ def test_static_figure_is_the_default_state():
     fig = ex.static_figure()
     assert fig is ex.fig
     assert ex.table.cone_freq_hz == pytest.approx(10.0) and ex.table.dt == pytest.approx(5e-3)
+
+
+def test_psi_move_keeps_the_curves_and_gives_the_fresh_table():
+    """A Ψ-only move recomputes just the marker column: its table equals a fresh explorer's at that Ψ
+    exactly (the same elementwise arithmetic), and the curves are left as they were."""
+    moved, fresh = ConingExplorer(), ConingExplorer()
+    moved.update(10.0, 5.0, 1.0)
+    before = {k: line.get_ydata().copy() for k, line in moved._lines.items()}
+    t_moved = moved.update(37.0, 5.0, 1.0)
+    t_fresh = fresh.update(37.0, 5.0, 1.0)
+    np.testing.assert_array_equal(t_moved.coning_deg_h, t_fresh.coning_deg_h)
+    np.testing.assert_array_equal(t_moved.attitude_deg_h, t_fresh.attitude_deg_h)
+    assert str(t_moved) == str(t_fresh)
+    assert all(np.array_equal(before[k], line.get_ydata(), equal_nan=True) for k, line in moved._lines.items())
+    moved.update(37.0, 2.0, 1.0)                      # a T move recomputes the curves
+    assert not np.array_equal(before[next(iter(before))], moved._lines[next(iter(before))].get_ydata(), equal_nan=True)

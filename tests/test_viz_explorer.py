@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fogbook.viz.explorer import Explorer, SliderSpec
+from fogbook.viz.explorer import Explorer, SliderSpec, encode_png, sticky_log_limits, sticky_span
 
 
 class Wave(Explorer):
@@ -31,6 +31,31 @@ class Wave(Explorer):
 
 class BlitWave(Wave):
     blit = True
+
+
+class CaptionedWave(BlitWave):
+    """A wave whose figure title repeats the description (a caption artist)."""
+
+    def build(self, fig):
+        super().build(fig)
+        self.title = fig.suptitle("")
+        self.warmed = 0
+
+    def update(self, *, amp):
+        self.title.set_text(f"A = {amp:.3g}")
+        return super().update(amp=amp)
+
+    def describe(self, result):
+        return f"A = {result:.3g}"
+
+    def caption_artists(self):
+        return [self.title]
+
+    def dynamic_artists(self):
+        return [self.line, self.title]
+
+    def warm_up(self):
+        self.warmed += 1
 
 
 def rgba(ex):
@@ -145,3 +170,61 @@ def test_every_explorers_frames_are_full_draws(name):
         frame = rgba(ex)
         ex.fig.canvas.draw()
         assert np.count_nonzero(np.abs(frame - rgba(ex)).max(axis=-1)) <= 100
+
+
+def test_png_frames_decode_to_the_figure_pixels():
+    import io
+
+    from PIL import Image
+
+    rng = np.random.default_rng(0)
+    for shape in ((1, 1, 4), (37, 51, 4), (300, 720, 4)):
+        a = rng.integers(0, 256, shape, dtype=np.uint8)
+        png = encode_png(a)
+        decoded = np.asarray(Image.open(io.BytesIO(png)))
+        assert decoded.shape == shape[:2] + (3,) and np.array_equal(decoded, a[..., :3])
+    ex = BlitWave()
+    frame = ex.render_png()
+    assert np.array_equal(np.asarray(Image.open(io.BytesIO(frame))), rgba(ex)[..., :3])
+    with pytest.raises(ValueError, match="rgba"):
+        encode_png(np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(ValueError, match="rgba"):
+        encode_png(np.zeros((4, 4, 4)))
+
+
+def test_sticky_log_limits_move_only_when_the_data_leave_them():
+    lim = sticky_log_limits((1e-3, 1e2), 1e-2, 1e1)
+    assert lim == (1e-3, 1e2)                                   # inside, 2 decades to spare: kept
+    assert sticky_log_limits(lim, 2e-2, 5e1) == lim
+    assert sticky_log_limits(lim, 1e-2, 5e2) == (1e-3, 1e4)     # leaves at the top: 1 decade margin
+    assert sticky_log_limits((1e-9, 1e9), 1e-2, 1e1) == (1e-3, 1e2)   # far too wide: shrinks
+    assert sticky_log_limits((0.0, 1.0), 1e-2, 1e1) == (1e-3, 1e2)    # a linear default start
+    for bad in ((0.0, 1.0), (1.0, 0.5), (1.0, np.inf)):
+        with pytest.raises(ValueError, match="sticky_log_limits"):
+            sticky_log_limits((1.0, 10.0), *bad)
+
+
+def test_sticky_span_has_hysteresis():
+    assert sticky_span(10.0, 3.0) == 10.0                       # within [span / 5, span]: kept
+    assert sticky_span(10.0, 11.0) == 20.0                      # 1.5 x 11 = 16.5 -> 20
+    assert sticky_span(10.0, 1.0) == 2.0                        # shrunk below span / 5 -> 1.5 -> 2
+    assert sticky_span(0.0, 0.4) == 1.0
+    with pytest.raises(ValueError, match="sticky_span"):
+        sticky_span(1.0, np.nan)
+
+
+def test_captions_live_in_the_html_text_of_the_widget_and_in_the_static_figure():
+    ex = CaptionedWave()
+    box = ex.widget(amp=3.0)
+    assert ex.warmed == 1 and not ex.title.get_visible()
+    assert "A = 3" in box.text.value
+    box.sliders["amp"].value = 40.0
+    assert "A = 40" in box.text.value and not ex.title.get_visible()
+    fig = ex.static_figure()
+    assert ex.title.get_visible() and ex.title.get_text() == "A = 1"
+    ex.render_png()                                             # the static picture is a full draw
+    frame = rgba(ex)
+    fig.canvas.draw()
+    assert np.count_nonzero(np.abs(frame - rgba(ex)).max(axis=-1)) <= 20
+    box.sliders["amp"].value = 41.0                              # back to the live view
+    assert not ex.title.get_visible()

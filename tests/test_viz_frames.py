@@ -117,3 +117,21 @@ def test_bad_start_attitude():
         FramesExplorer(euler_deg=(95.0, 0.0, 0.0))
     with pytest.raises(ValueError, match="euler_deg"):
         FramesExplorer(euler_deg=(0.0, 0.0))
+
+
+def test_live_frames_are_blitted_and_equal_a_full_draw():
+    """In the live widget (title hidden) the reference axes, ring and compass labels are a cached
+    background and the body artists are drawn over it in the z-order a full 3-D draw gives them
+    (the outline and fin sorted by depth): at any attitude the frame is the full draw's picture
+    (measured: 0 pixels differ; allowed: 20 antialiased pixels)."""
+    ex = FramesExplorer()
+    box = ex.widget()
+    assert ex.dynamic_artists() and ex._background is not None
+    for pitch, roll, yaw in [(11, 20, 30), (-60, 150, -170), (80, -90, 45), (0, 0, 0), (-89, 179, 179)]:
+        box.sliders["pitch"].value, box.sliders["roll"].value, box.sliders["yaw"].value = pitch, roll, yaw
+        frame = np.asarray(ex.fig.canvas.buffer_rgba()).astype(int)
+        ex.fig.canvas.draw()
+        full = np.asarray(ex.fig.canvas.buffer_rgba()).astype(int)
+        assert np.count_nonzero(np.abs(frame - full).max(axis=-1)) <= 20, (pitch, roll, yaw)
+    ex.static_figure()
+    assert ex.artists.ax.title.get_visible() and ex.dynamic_artists() == []

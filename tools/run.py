@@ -1,7 +1,8 @@
 """fogbook's two entry points, the same on Linux, macOS and Windows.
 
     python tools/run.py reproduce [--only NAME]   execute every notebook headless into build/
-    python tools/run.py test [pytest args]        unit tests + every notebook through nbval
+    python tools/run.py test [pytest args]        unit tests + every notebook through nbval, then the
+                                                  real-browser tests alone (without args)
 
 Each creates (once) and reuses a virtual environment in ``.venv`` and installs fogbook into it
 (editable, with the ``test`` extra), reinstalling only when ``pyproject.toml`` is newer than the
@@ -56,12 +57,23 @@ def ensure_environment(venv_dir: Path = VENV) -> Path:
 
 
 def command(job: str, args: list[str], python: Path) -> list[str]:
-    """The command line of ``job`` run with the environment's ``python``."""
+    """The command line of ``job`` run with the environment's ``python`` (``args`` passed on)."""
     if job == "reproduce":
         return [str(python), "-m", "fogbook", "reproduce", *args]
     if job == "test":
         return [str(python), "-m", "pytest", "-n", "2", "--dist", "loadscope", *args]
     raise ValueError(f"job must be 'reproduce' or 'test', got {job!r}")
+
+
+def commands(job: str, args: list[str], python: Path) -> list[list[str]]:
+    """The command lines ``job`` runs, in order. ``test`` without arguments runs everything but the
+    real-browser tests on two workers, then ``tests/browser`` alone: the slider latencies those tests
+    record are then measured on a quiet machine, not beside a second pytest worker. With arguments
+    (a selection) it is the one command :func:`command` gives."""
+    if job == "test" and not args:
+        return [command("test", ["-m", "not browser"], python),
+                [str(python), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"]]
+    return [command(job, args, python)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -71,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     python = ensure_environment()
     env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run(command(argv[0], argv[1:], python), cwd=ROOT, env=env).returncode
+    codes = [subprocess.run(cmd, cwd=ROOT, env=env).returncode for cmd in commands(argv[0], argv[1:], python)]
+    return next((c for c in codes if c != 0), 0)
 
 
 if __name__ == "__main__":

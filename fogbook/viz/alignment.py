@@ -40,6 +40,9 @@ __all__ = [
 
 _COLORS = {"static": "C0", "sway": "C1", "inertial": "C2"}
 _LABELS = {"static": "static (mean)", "sway": "sway-compensated", "inertial": "inertial-frame"}
+#: s between the explorer's history points: the slider's step, except for the sway method, which re-aligns
+#: the whole record up to each point (its other times are aligned when the slider reaches them)
+_HISTORY_STEP = {"static": 10.0, "sway": 30.0, "inertial": 10.0}
 
 
 def fig_instantaneous(t, err):
@@ -255,8 +258,10 @@ class AlignmentExplorer(Explorer):
     A swaying base (pitch/roll/yaw sway of the slider's amplitude at 8, 10, 12 s periods) carries
     an IMU with a 0.01 deg/h gyro bias and 50 ug accelerometer bias (fixed seed). The left panel
     shows each method's heading error against alignment time (estimate from the data up to t),
-    the right the final level and heading errors as bars. Records are simulated once per
-    amplitude at ``fs`` and cut to the alignment time.
+    the right the final level and heading errors as bars. Each amplitude's record is simulated and
+    aligned once (history every 10 s, the sway method every 30 s; :meth:`warm_up` does all 21 slider
+    positions before the widget shows), so an alignment-time move reads the history, and the sway
+    method aligns the record's first T s once (~5 ms) for times between its points.
     """
 
     figsize = (9.0, 3.6)
@@ -266,6 +271,7 @@ class AlignmentExplorer(Explorer):
         self.fs = fs
         self.seed = seed
         self._cache: dict = {}
+        self._finals: dict = {}
         self._imu = Imu(gyro=FogSpec(bias_deg_h=0.01, arw_deg_sqrt_h=0.001), accel=AccelSpec(bias_ug=50.0))
         super().__init__()
 
@@ -293,29 +299,69 @@ class AlignmentExplorer(Explorer):
         self._ax_b.set_ylabel("final error (arcsec)")
         self._ax_b.legend(fontsize="x-small")
 
-    def _record(self, amplitude_deg: float):
+    def _runs(self, amplitude_deg: float) -> tuple:
+        """Truth, IMU data and each method's run over the whole record (history every 10 s, sway every
+        30 s) for one amplitude; kept for every amplitude seen (the slider has 21 positions)."""
         key = round(amplitude_deg, 6)
         if key not in self._cache:
             amp = (amplitude_deg, 0.8 * amplitude_deg, 0.5 * amplitude_deg)
             truth = study.ship_motion(self.max_time, self.fs, amp)
-            self._cache = {key: (truth, self._imu.measure(truth, rng=self.seed))}
+            data = self._imu.measure(truth, rng=self.seed)
+            lat = 34.0 * DEG
+            runs = {}
+            for m in study.METHODS:
+                r = study.run_method(m, data.dtheta, data.dv, data.dt, lat, history_step=_HISTORY_STEP[m])
+                idx = np.round(r.t * self.fs).astype(int)
+                hist = al.attitude_error(dcm_from_euler(r.euler_history), dcm_from_quat(truth.q_bn[idx]))
+                runs[m] = (r.t, hist)
+            self._cache[key] = (truth, data, runs)
         return self._cache[key]
+
+    def _final(self, amplitude_deg: float, n: int) -> dict:
+        """Each method's attitude error (rad) from the first ``n`` samples: read off the history when
+        n / fs is one of its times (the history point is the estimate from the data up to then),
+        otherwise aligned on the spot (once per amplitude and time)."""
+        truth, data, runs = self._runs(amplitude_deg)
+        key = (round(amplitude_deg, 6), n)
+        if key not in self._finals:
+            C_true = dcm_from_quat(truth.q_bn[n])
+            out = {}
+            for m in study.METHODS:
+                t, hist = runs[m]
+                k = np.flatnonzero(np.isclose(t * self.fs, n))
+                if k.size:
+                    out[m] = hist[k[0]]
+                else:
+                    r = study.run_method(m, data.dtheta[:n], data.dv[:n], data.dt, 34.0 * DEG, history_step=n / self.fs)
+                    out[m] = al.attitude_error(r.C_bn, C_true)
+            self._finals[key] = out
+        return self._finals[key]
+
+    def warm_up(self) -> None:
+        """Simulate and align every amplitude position of the slider once, and every alignment time at the
+        default amplitude (~1.5 s): no slider move waits for a simulation, and a time move at another
+        amplitude aligns once (<= 25 ms)."""
+        specs = self.sliders()
+        amp, times = specs["amplitude_deg"], specs["align_time_s"]
+        for amplitude in np.arange(amp.lo, amp.hi + amp.step / 2, amp.step):
+            self._runs(float(amplitude))
+        for t in np.arange(times.lo, times.hi + times.step / 2, times.step):
+            self._final(amp.value, int(round(t * self.fs)))
 
     def update(self, *, amplitude_deg: float, align_time_s: float) -> ExplorerResult:
         check_in_range(amplitude_deg, "amplitude_deg", 0.0, 10.0)
         check_in_range(align_time_s, "align_time_s", 30.0, self.max_time)
-        truth, data = self._record(amplitude_deg)
+        _, _, runs = self._runs(amplitude_deg)
         n = int(round(align_time_s * self.fs))
-        lat = 34.0 * DEG
-        errors = {}
+        errors = self._final(amplitude_deg, n)
         for i, m in enumerate(study.METHODS):
-            # a 30-s history keeps a slider frame short (the sway method re-aligns at every history point)
-            r = study.run_method(m, data.dtheta[:n], data.dv[:n], data.dt, lat, history_step=30.0)
-            idx = np.round(r.t * self.fs).astype(int)
-            hist = al.attitude_error(dcm_from_euler(r.euler_history), dcm_from_quat(truth.q_bn[idx]))
-            self._lines[m].set_data(r.t, np.maximum(from_si(np.abs(hist[:, 2]), "arcsec"), 1e-1))
-            err = al.attitude_error(r.C_bn, dcm_from_quat(truth.q_bn[n]))
-            errors[m] = err
+            t, hist = runs[m]
+            shown = t < n / self.fs - 1e-9
+            # the history before the alignment time, ending at the estimate at that time
+            line_t = np.append(t[shown], n / self.fs)
+            line_err = np.append(hist[shown, 2], errors[m][2])
+            self._lines[m].set_data(line_t, np.maximum(from_si(np.abs(line_err), "arcsec"), 1e-1))
+            err = errors[m]
             self._bars_l[i].set_height(max(from_si(np.hypot(err[0], err[1]), "arcsec"), 1e-1))
             self._bars_h[i].set_height(max(from_si(abs(err[2]), "arcsec"), 1e-1))
         self._marker.set_xdata([align_time_s, align_time_s])

@@ -23,7 +23,9 @@ from ..studies.arw import angle_walks
 from ..units import from_si, to_si
 from ..validate import check_in_range, check_positive
 
-from .explorer import Explorer, SliderSpec
+from matplotlib.collections import LineCollection
+
+from .explorer import Explorer, SliderSpec, sticky_log_limits, sticky_span
 from .style import loglog_grid, new_figure
 
 __all__ = ["angle_walk_figure", "arw_vs_bias_figure", "static_error_figure", "estimator_figure",
@@ -154,18 +156,6 @@ def los_jitter_figure(arw: float, track_bandwidths_hz, rate_bandwidth_hz: float,
 
 
 # ----------------------------------------------------------------------------- the slider
-_PNG_COMPRESSION = 1     # zlib level of slider frames (level 6 costs ~20 ms per frame)
-
-
-def _decades(lo: float, hi: float) -> tuple[float, float]:
-    """Limits rounded out to whole decades (fewer tick changes between slider frames)."""
-    return 10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi))
-
-
-def _nice_ceil(x: float) -> float:
-    """Smallest 1, 2 or 5 times a power of ten that is >= x (x > 0)."""
-    p = 10.0 ** np.floor(np.log10(x))
-    return float(next(m * p for m in (1.0, 2.0, 5.0, 10.0) if m * p >= x * (1 - 1e-12)))
 
 
 @dataclass(frozen=True)
@@ -216,7 +206,10 @@ class ArwExplorer(Explorer):
         self._axes = dict(zip(("walk", "tilt", "heading", "legend", "velocity", "position"), axes.ravel()))
         ax = self._axes["walk"]
         tm = self._walk_t / 60
-        self._walk_lines = ax.plot(tm, np.zeros((tm.size, self._walks_unit.shape[0])), lw=0.5, alpha=0.6)
+        colours = [f"C{k % 10}" for k in range(self._walks_unit.shape[0])]
+        # one collection for all walks: a single draw call per frame instead of one per walk
+        self._walks = LineCollection(self._walk_segments(1.0), colors=colours, linewidths=0.5, alpha=0.6)
+        ax.add_collection(self._walks)
         (self._env_hi,) = ax.plot(tm, tm, "k-", lw=1.5)
         (self._env_lo,) = ax.plot(tm, -tm, "k-", lw=1.5)
         ax.set_xlim(0, tm[-1])
@@ -241,6 +234,11 @@ class ArwExplorer(Explorer):
         leg.legend(handles=list(self._curves["tilt"]), loc="upper left")
         self._text = leg.text(0.0, 0.62, "", va="top", family="monospace", fontsize="small")
 
+    def _walk_segments(self, scale: float) -> np.ndarray:
+        """(walks, samples, 2) vertices (minutes, arcmin) of the angle walks for N = ``scale`` rad/sqrt(s)."""
+        tm = np.broadcast_to(self._walk_t / 60, self._walks_unit.shape)
+        return np.stack([tm, from_si(self._walks_unit * scale, "arcmin")], axis=-1)
+
     def _unit_results(self, latitude: float) -> tuple[StaticErrorSigma, StaticErrorSigma]:
         key = round(latitude, 9)
         if key not in self._cache:
@@ -255,13 +253,13 @@ class ArwExplorer(Explorer):
         arw = to_si(arw_deg_sqrt_h, "deg/sqrt(h)")
         lat = to_si(latitude_deg, "deg")
         closed, cov = self._unit_results(lat)
-        walks = from_si(self._walks_unit * arw, "arcmin")
-        for line, w in zip(self._walk_lines, walks):
-            line.set_ydata(w)
+        segments = self._walk_segments(arw)
+        self._walks.set_segments(segments)
         env = from_si(arw * np.sqrt(self._walk_t), "arcmin")
         self._env_hi.set_ydata(env)
         self._env_lo.set_ydata(-env)
-        span = _nice_ceil(1.1 * max(float(np.max(np.abs(walks))), float(env[-1])))
+        peak = max(float(np.max(np.abs(segments[..., 1]))), float(env[-1]))
+        span = sticky_span(self._axes["walk"].get_ylim()[1], peak)
         self._axes["walk"].set_ylim(-span, span)
         sel = np.unique(np.round(np.logspace(0, np.log10(cov.t.size - 1), 25)).astype(int))
         for q in QUANTITIES:
@@ -269,14 +267,17 @@ class ArwExplorer(Explorer):
             y = _shown(q, closed.quantity(q) * arw)
             cf.set_data(self._T_CURVE, y)
             cv.set_data(cov.t[sel], _shown(q, cov.quantity(q)[sel] * arw))
-            self._axes[q].set_ylim(*_decades(y[0] / 2, y[-1] * 2))
+            self._axes[q].set_ylim(*sticky_log_limits(self._axes[q].get_ylim(), y[0] / 2, y[-1] * 2))
         k1 = int(np.searchsorted(self._T_CURVE, 3600.0))
         at_1h, at_24h = ({q: float(closed.quantity(q)[k] * arw) for q in QUANTITIES} for k in (k1, -1))
         view = ArwView(arw=arw, latitude=lat, at_1h=at_1h, at_24h=at_24h)
         self._text.set_text(str(view))
         return view
 
+    def caption_artists(self) -> list:
+        return [self._text]
+
     def dynamic_artists(self) -> list:
         curves = [a for pair in self._curves.values() for a in pair]
-        return [*self._walk_lines, self._env_hi, self._env_lo, *curves, self._text]
+        return [self._walks, self._env_hi, self._env_lo, *curves, self._text]
 

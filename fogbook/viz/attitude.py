@@ -31,7 +31,7 @@ from matplotlib.ticker import LogLocator, NullLocator
 from .. import attitude as att
 from ..units import from_si, to_si
 from ..validate import check_in_range, check_int, check_positive
-from .explorer import Explorer, SliderSpec
+from .explorer import Explorer, SliderSpec, sticky_log_limits
 from .style import loglog_grid
 
 __all__ = ["DEFAULT_ALGORITHMS", "DriftTable", "drift_table", "ConingExplorer"]
@@ -138,6 +138,7 @@ class ConingExplorer(Explorer):
         self.points = check_int(points, "points", minimum=10)
         self._psi = np.geomspace(lo, hi, self.points)
         self.table: DriftTable | None = None
+        self._curves_for: tuple | None = None      # (T, alpha) of the drawn curves
         super().__init__()
 
     def sliders(self) -> dict[str, SliderSpec]:
@@ -183,18 +184,35 @@ class ConingExplorer(Explorer):
         self._axes = axes
 
     def update(self, cone_freq_hz: float = 10.0, dt_ms: float = 5.0, half_angle_deg: float = 1.0) -> DriftTable:
-        """Recompute every curve for (T, α), move the Ψ marker, return the drift table at Ψ."""
+        """Recompute every curve for (T, α) (kept while only Ψ moves), move the Ψ marker, return the drift
+        table at Ψ."""
         dt = check_positive(dt_ms, "dt_ms") * 1e-3  # milliseconds -> s
         psi = check_positive(cone_freq_hz, "cone_freq_hz")
         alpha = to_si(check_in_range(half_angle_deg, "half_angle_deg", 0.0, 90.0), "deg")
-        # the marker frequency rides along as one more grid point: one coning_drift call per metric
-        Om_all = 2 * np.pi * np.append(self._psi, psi)
-        drifts = {m: from_si(att.coning_drift(self.algorithms, alpha, Om_all, dt, m), "deg/h")
-                  for m in att.DRIFT_METRICS}
-        table = DriftTable(self.algorithms, psi, dt, float(half_angle_deg), drifts["coning"][:, -1],
-                           drifts["attitude"][:, -1], float(from_si(att.drift_floor(Om_all[-1]), "deg/h")))
-        Om = Om_all[:-1]
-        curves = {m: np.abs(d[:, :-1]) for m, d in drifts.items()}
+        if self._curves_for != (dt, alpha):
+            # the marker frequency rides along as one more grid point: one coning_drift call per metric
+            Om_all = 2 * np.pi * np.append(self._psi, psi)
+            drifts = {m: from_si(att.coning_drift(self.algorithms, alpha, Om_all, dt, m), "deg/h")
+                      for m in att.DRIFT_METRICS}
+            at_marker = {m: d[:, -1] for m, d in drifts.items()}
+            self._draw_curves({m: np.abs(d[:, :-1]) for m, d in drifts.items()})
+            self._curves_for = (dt, alpha)
+        else:            # only the marker moved (the Ψ slider): the curves stay, the table is one frequency
+            at_marker = {m: from_si(att.coning_drift(self.algorithms, alpha, np.array([2 * np.pi * psi]), dt, m),
+                                    "deg/h")[:, 0] for m in att.DRIFT_METRICS}
+        table = DriftTable(self.algorithms, psi, dt, float(half_angle_deg), at_marker["coning"],
+                           at_marker["attitude"], float(from_si(att.drift_floor(2 * np.pi * psi), "deg/h")))
+        for mk in self._markers:
+            mk.set_xdata([cone_freq_hz, cone_freq_hz])
+        self._title.set_text(f"T = {dt_ms:.3g} ms (f = {1 / dt:.0f} Hz), α = {half_angle_deg:.3g}°, "
+                             f"marker Ψ = {cone_freq_hz:.3g} Hz (f/Ψ = {1 / (dt * cone_freq_hz):.3g})")
+        self.table = table
+        return table
+
+    def _draw_curves(self, curves: dict) -> None:
+        """Put |drift| (deg/h) of each metric and algorithm on the frequency grid into the lines; move the
+        y limits when the curves leave them."""
+        Om = 2 * np.pi * self._psi
         # attitude-metric values under the rounding floor are noise: hide them
         curves["attitude"] = np.where(curves["attitude"] > from_si(att.drift_floor(Om), "deg/h"),
                                       curves["attitude"], 0.0)
@@ -203,20 +221,18 @@ class ConingExplorer(Explorer):
             y = curves[metric][self.algorithms.index(name)]
             line.set_ydata(np.where(y > 0, y, np.nan))
         if finite.size:
-            # whole decades: the axes (and the cached background of :meth:`draw`) change only when
-            # the curves cross a decade, not on every slider step
-            lo, hi = np.log10(max(finite.min(), finite.max() * 1e-14)), np.log10(finite.max() * 3)
-            self._axes[0].set_ylim(10.0 ** np.floor(lo), 10.0 ** np.ceil(hi))
-        for mk in self._markers:
-            mk.set_xdata([cone_freq_hz, cone_freq_hz])
-        self._title.set_text(f"T = {dt_ms:.3g} ms (f = {1 / dt:.0f} Hz), α = {half_angle_deg:.3g}°, "
-                             f"marker Ψ = {cone_freq_hz:.3g} Hz (f/Ψ = {1 / (dt * cone_freq_hz):.3g})")
-        self.table = table
-        return table
+            # sticky whole decades: the axes (and the cached background of :meth:`draw`) change only
+            # when the curves leave them (about once per decade of alpha), not on every slider step
+            lo, hi = max(finite.min(), finite.max() * 1e-14), finite.max() * 3
+            self._axes[0].set_ylim(*sticky_log_limits(self._axes[0].get_ylim(), lo, hi))
 
     def describe(self, result: DriftTable) -> str:
         """The drift table shown under the figure."""
         return str(result)
+
+    def caption_artists(self) -> list:
+        """The title repeats the table's first line: the live widget shows only the table."""
+        return [self._title]
 
     def dynamic_artists(self) -> list:
         """The artists an update changes (plus the legend image, drawn last so it stays on top)."""

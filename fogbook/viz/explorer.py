@@ -11,13 +11,25 @@ An explorer is a figure, a few sliders, and a pure update function:
   pass as ``display(fig)`` makes). Drags are debounced by the sliders' own
   ``continuous_update`` setting of each :class:`SliderSpec`.
 * :meth:`Explorer.static_figure` returns the figure at the default values, for the static
-  cell beside the widget so exported HTML reads well.
+  cell beside the widget so exported HTML reads well. Show it *before* the widget when one explorer
+  serves both: the static figure carries the captions (below), and showing it after the widget would
+  make the student's first slider move lay the figure out again.
 * One redraw path for all: :meth:`Explorer.draw`. An explorer that lists the artists its update
   moves (:meth:`Explorer.dynamic_artists`) is blitted — the axes, grids and labels are drawn once per
   set of axis limits and kept as pixels, each frame restores them and draws only the moving artists
   (the same picture as a full draw, in a fraction of the time); one that lists none is redrawn
   whole. The layout is computed once and frozen; when a later frame's tick labels would be clipped
   at the figure edge (a wider y range, say) the layout is computed again once.
+* Text that changes with every move (a title carrying the slider values, a panel of numbers) costs
+  more to rasterise than the curves. An explorer lists such artists in :meth:`Explorer.caption_artists`;
+  the live widget hides them and shows :meth:`Explorer.describe` as HTML under the image instead,
+  the static figure keeps them.
+* Axis limits that follow the data are chosen by :func:`sticky_log_limits` / :func:`sticky_span`:
+  they move only when the data leave them or shrink well inside them, so most frames are blitted.
+* :meth:`Explorer.warm_up` (called once by :meth:`Explorer.widget`) computes ahead what a slider
+  move would otherwise compute on the spot (for instance one simulation per slider position).
+* Frames are encoded by :func:`encode_png` (PNG "up" filter, zlib level 1: ~2.5x faster than
+  Pillow's encoder at the same size).
 
 The figure is a :class:`matplotlib.figure.Figure` with an Agg canvas, never registered with
 ``pyplot``: a later ``plt.show()`` cannot print it a second time.
@@ -34,20 +46,76 @@ Subclass contract::
 """
 from __future__ import annotations
 
-import io
 import math
+import struct
+import zlib
 from dataclasses import dataclass
 from typing import Any
 
 import ipywidgets as w
+import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import PlaceHolderLayoutEngine
-from PIL import Image
 
-__all__ = ["SliderSpec", "Explorer"]
+__all__ = ["SliderSpec", "Explorer", "encode_png", "sticky_log_limits", "sticky_span"]
 
-_PNG_COMPRESSION = 1   # zlib level of slider frames (level 6 costs ~20 ms per frame)
+_PNG_COMPRESSION = 1   # zlib level of slider frames (level 6 costs ~20 ms per frame, for ~10 % fewer bytes)
+
+
+def _png_chunk(tag: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
+
+
+def encode_png(rgba) -> bytes:
+    """PNG bytes (8-bit RGB) of an (h, w, 4) uint8 RGBA buffer such as ``canvas.buffer_rgba()``; alpha dropped.
+
+    Every row is stored with PNG filter 2 ("up": each byte minus the byte above it, modulo 256, as
+    numpy's uint8 subtraction gives), then deflated at zlib level 1. For a plot (flat backgrounds,
+    thin lines) this compresses as well as Pillow's adaptive filters at ~2.5x the speed.
+    """
+    a = np.asarray(rgba)
+    if a.ndim != 3 or a.shape[2] != 4 or a.dtype != np.uint8:
+        raise ValueError(f"rgba must be an (h, w, 4) uint8 array, got shape {a.shape} dtype {a.dtype}")
+    h, width = a.shape[:2]
+    rows = a[:, :, :3].reshape(h, 3 * width)
+    raw = np.empty((h, 1 + 3 * width), np.uint8)
+    raw[:, 0] = 2
+    raw[0, 1:] = rows[0]
+    np.subtract(rows[1:], rows[:-1], out=raw[1:, 1:])
+    header = struct.pack(">IIBBBBB", width, h, 8, 2, 0, 0, 0)          # 8-bit truecolour, no interlace
+    return (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
+            + _png_chunk(b"IDAT", zlib.compress(raw.tobytes(), _PNG_COMPRESSION)) + _png_chunk(b"IEND", b""))
+
+
+def sticky_log_limits(current: tuple[float, float], lo: float, hi: float, *, margin: float = 1.0) -> tuple[float, float]:
+    """Whole-decade log-axis limits for data in [lo, hi] (> 0) that change as seldom as possible.
+
+    ``current`` is kept while it holds the data and is no more than ``2 margin + 2`` decades wider than
+    them; otherwise the data range is widened by ``margin`` decades each side and rounded out to whole
+    decades. A slider that scales the curves therefore redraws the axes once every ~``margin`` decades,
+    not at every step.
+    """
+    if not (lo > 0 and hi >= lo and math.isfinite(hi)):
+        raise ValueError(f"sticky_log_limits needs 0 < lo <= hi < inf, got lo={lo}, hi={hi}")
+    d0, d1 = math.log10(lo), math.log10(hi)
+    c0, c1 = (math.log10(c) if c > 0 else -math.inf for c in current)
+    if c0 <= d0 and d1 <= c1 and (c1 - c0) - (d1 - d0) <= 2 * margin + 2:
+        return current
+    return 10.0 ** math.floor(d0 - margin), 10.0 ** math.ceil(d1 + margin)
+
+
+def sticky_span(current: float, peak: float, *, shrink: float = 5.0) -> float:
+    """Half-height of a symmetric linear axis for data of magnitude ``peak``: ``current`` while
+    ``current / shrink <= peak <= current``, else the 1-2-5 step at or above 1.5 ``peak``."""
+    if not (math.isfinite(peak) and peak >= 0):
+        raise ValueError(f"sticky_span needs a finite peak >= 0, got {peak}")
+    if current > 0 and current / shrink <= peak <= current:
+        return current
+    value = max(1.5 * peak, 1e-12)
+    e = math.floor(math.log10(value))
+    m = value / 10.0**e
+    return next(c for c in (1.0, 2.0, 5.0, 10.0) if c >= m - 1e-12) * 10.0**e
 
 
 @dataclass(frozen=True)
@@ -135,6 +203,14 @@ class Explorer:
         frame is a full draw). List only artists whose change never moves an axis limit or tick."""
         return []
 
+    def caption_artists(self) -> list:
+        """Texts that repeat :meth:`describe` inside the figure (default: none). The live widget hides
+        them and shows the description as HTML; :meth:`static_figure` shows them."""
+        return []
+
+    def warm_up(self) -> None:
+        """Compute ahead what slider moves need (called once by :meth:`widget`; default: nothing)."""
+
     # --- shared machinery ----------------------------------------------------------------
     def defaults(self) -> dict[str, float]:
         """The default slider values."""
@@ -155,11 +231,14 @@ class Explorer:
 
     def _clipped(self, renderer) -> bool:
         """True when an axes' labels or ticks reach past the figure edge (checked on full draws, and only
-        when a tick label got longer than at the last layout: the extent check costs a layout pass)."""
+        when a tick label got longer than any checked before: the extent check costs a layout pass)."""
         widths = self._label_widths()
-        if widths == getattr(self, "_laid_out_widths", None):
-            return False
-        self._laid_out_widths = widths
+        before = getattr(self, "_laid_out_widths", None)
+        if before is not None and len(before) == len(widths) and all(
+                n <= o for new, old in zip(widths, before) for n, o in zip(new, old)):
+            return False          # no label longer than at the last check: nothing can reach further out
+        self._laid_out_widths = widths if before is None or len(before) != len(widths) else tuple(
+            tuple(max(n, o) for n, o in zip(new, old)) for new, old in zip(widths, before))
         W, H = self.fig.bbox.width, self.fig.bbox.height
         for ax in self.fig.axes:
             box = ax.get_tightbbox(renderer)
@@ -167,35 +246,44 @@ class Explorer:
                 return True
         return False
 
+    def _show_captions(self, visible: bool) -> None:
+        """Show or hide :meth:`caption_artists`; lay the figure out again when that changes anything."""
+        captions = self.caption_artists()
+        if all(a.get_visible() == visible for a in captions):
+            return
+        for a in captions:
+            a.set_visible(visible)
+        if self._auto_layout:
+            self._relayout()
+        self._background = None
+
+    def _key(self) -> tuple:
+        """What the cached background depends on: the figure size and every axes' limits and position."""
+        return (tuple(self.fig.bbox.bounds),
+                tuple((ax.get_xlim(), ax.get_ylim(), tuple(ax.get_position().bounds)) for ax in self.fig.axes))
+
     def draw(self) -> None:
         """Render the current state into the figure's Agg buffer (see the module docstring)."""
         if not isinstance(self.fig.get_layout_engine(), PlaceHolderLayoutEngine):
             self.fig.set_layout_engine("none")      # savefig / inline display re-install the rc engine
         canvas = self.fig.canvas
-        dynamic = self.dynamic_artists()
-        key = (tuple(self.fig.bbox.bounds),
-               tuple((ax.get_xlim(), ax.get_ylim(), tuple(ax.get_position().bounds)) for ax in self.fig.axes))
-        if dynamic and self._background is not None and self._background[0] == key:
-            canvas.restore_region(self._background[1])
-            renderer = canvas.get_renderer()
+        dynamic = [a for a in self.dynamic_artists() if a.get_visible()]
+        if not (dynamic and self._background is not None and self._background[0] == self._key()):
             for artist in dynamic:
-                artist.draw(renderer)
-            return
-        for artist in dynamic:
-            artist.set_visible(False)
-        try:
-            canvas.draw()
-            if self._auto_layout and self._clipped(canvas.get_renderer()):
-                self._relayout()
+                artist.set_visible(False)
+            try:
                 canvas.draw()
-        finally:
-            for artist in dynamic:
-                artist.set_visible(True)
-        if not dynamic:
-            return
-        key = (tuple(self.fig.bbox.bounds),
-               tuple((ax.get_xlim(), ax.get_ylim(), tuple(ax.get_position().bounds)) for ax in self.fig.axes))
-        self._background = (key, canvas.copy_from_bbox(self.fig.bbox))
+                if self._auto_layout and self._clipped(canvas.get_renderer()):
+                    self._relayout()
+                    canvas.draw()
+            finally:
+                for artist in dynamic:
+                    artist.set_visible(True)
+            if not dynamic:
+                return
+            self._background = (self._key(), canvas.copy_from_bbox(self.fig.bbox))
+        else:
+            canvas.restore_region(self._background[1])
         renderer = canvas.get_renderer()
         for artist in dynamic:
             artist.draw(renderer)
@@ -203,15 +291,12 @@ class Explorer:
     def render_png(self) -> bytes:
         """Draw the figure once (:meth:`draw`) and return it as PNG bytes (what a slider move displays)."""
         self.draw()
-        rgba = self.fig.canvas.buffer_rgba()
-        image = Image.frombuffer("RGBA", (rgba.shape[1], rgba.shape[0]), rgba, "raw", "RGBA", 0, 1).convert("RGB")
-        buf = io.BytesIO()          # RGB, not RGBA: the figure is opaque and encodes ~40 % faster
-        image.save(buf, format="png", compress_level=_PNG_COMPRESSION)
-        return buf.getvalue()
+        return encode_png(self.fig.canvas.buffer_rgba())   # RGB: the figure is opaque
 
     def static_figure(self, **params: float):
         """The figure at the default values (or ``params``), for a static, HTML-friendly cell."""
         values = {**self.defaults(), **params}
+        self._show_captions(True)
         self.result = self.update(**values)
         return self.fig
 
@@ -235,6 +320,7 @@ class Explorer:
         text = w.HTML()
 
         def refresh(_change=None) -> None:
+            self._show_captions(False)
             self.result = self.update(**{n: s.value for n, s in sliders.items()})
             description = self.describe(self.result)
             text.value = f"<pre style='margin:0'>{description}</pre>" if description else ""
@@ -242,6 +328,7 @@ class Explorer:
 
         for s in sliders.values():
             s.observe(refresh, names="value")
+        self.warm_up()
         refresh()
         box = w.VBox([w.HBox(list(sliders.values()), layout=w.Layout(flex_flow="row wrap")), image, text],
                      layout=w.Layout(max_width="100%"))

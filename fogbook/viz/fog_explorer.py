@@ -6,7 +6,9 @@ as N / sqrt(dt)) and its Allan deviation with the closed form (which does not de
 the Allan curve describes the sensor, not the sampling). The record is simulated with a
 fixed seed so that moving a slider changes only what the slider controls; artists are
 moved in place and one PNG per update goes into the widget's image (no figure registered with
-pyplot, so a later ``plt.show()`` cannot print it again).
+pyplot, so a later ``plt.show()`` cannot print it again). The τ axis is fixed (from half the
+smallest dt to the record length), so moving dt shifts the curve's start along it; the other limits
+move only when the curves leave them (:func:`~fogbook.viz.explorer.sticky_log_limits`).
 """
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from ..allan import allan_deviation
 from ..sim.errors import FogSpec, allan_closed_form, simulate_gyro_error
 from ..units import DEG_PER_H
 from ..validate import check_nonnegative, check_positive
-from .explorer import Explorer, SliderSpec
+from .explorer import Explorer, SliderSpec, sticky_log_limits, sticky_span
 from .style import loglog_grid
 
 __all__ = ["AllanExplorer", "ExplorerState"]
@@ -96,9 +98,8 @@ class AllanExplorer(Explorer):
         a2.legend(loc="upper right", fontsize=8)
         self._axes = (a1, a2)
         self._title = fig.suptitle(" ", fontsize=9)
-        # fixed limits for the layout pass; update() moves them
-        a2.set_xlim(0.05, 500.0)
-        a2.set_ylim(1e-4, 10.0)
+        a2.set_xlim(0.5 * self.sliders()["dt_s"].lo, 10.0 ** np.ceil(np.log10(self.duration)))
+        a2.set_ylim(1e-4, 10.0)      # update() moves the y limits (seldom)
 
     def update(self, *, arw_deg_sqrt_h: float, bias_instability_deg_h: float, dt_s: float) -> ExplorerState:
         """Simulate a record for (N, B, dt), move both panels' artists, return the state (no drawing)."""
@@ -114,7 +115,7 @@ class AllanExplorer(Explorer):
         k = min(n, int(self.show_seconds / dt))
         self._trace.set_data(np.arange(k) * dt, y[:k])
         a1, a2 = self._axes
-        span = _nice_bound(1.1 * float(np.max(np.abs(y[:k]))) if k else 1.0)
+        span = sticky_span(a1.get_ylim()[1], float(np.max(np.abs(y[:k]))) if k else 1.0)
         a1.set_ylim(-span, span)
         res = allan_deviation(y, 1.0 / dt, taus="octave")
         model = allan_closed_form(spec, res.taus) / DEG_PER_H
@@ -122,29 +123,18 @@ class AllanExplorer(Explorer):
         self._model.set_data(res.taus, model)
         positive = np.concatenate([res.adev, model])
         positive = positive[positive > 0]
-        if positive.size:   # whole decades: most slider moves keep the limits, so the frame is blitted
-            a2.set_xlim(*_decades(res.taus[0] * 0.8, res.taus[-1] * 1.25))
-            a2.set_ylim(*_decades(positive.min() / 2, positive.max() * 2))
+        if positive.size:   # most slider moves keep the limits, so the frame is blitted
+            a2.set_ylim(*sticky_log_limits(a2.get_ylim(), positive.min() / 2, positive.max() * 2))
         state = ExplorerState(spec=spec, dt=dt, taus=res.taus, adev_deg_h=res.adev, model_deg_h=model,
                               sample_std_deg_h=float(np.std(y)))
         self._title.set_text(state.summary())
         return state
 
     def describe(self, result: ExplorerState) -> str:
-        return ""  # the figure's title carries the numbers
+        return result.summary()
+
+    def caption_artists(self) -> list:
+        return [self._title]
 
     def dynamic_artists(self) -> list:
         return [self._trace, self._est, self._model, self._title]
-
-
-def _nice_bound(value: float) -> float:
-    """The smallest of 1, 2, 5 x 10^k at or above ``value`` (> 0): axis limits that rarely change."""
-    value = max(value, 1e-12)
-    e = np.floor(np.log10(value))
-    m = value / 10.0**e
-    return float(next(c for c in (1.0, 2.0, 5.0, 10.0) if c >= m - 1e-12) * 10.0**e)
-
-
-def _decades(lo: float, hi: float) -> tuple[float, float]:
-    """(lo, hi) widened to whole decades."""
-    return 10.0 ** np.floor(np.log10(lo)), 10.0 ** np.ceil(np.log10(hi))

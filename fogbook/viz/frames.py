@@ -208,10 +208,38 @@ class FramesExplorer(Explorer):
                 raise ValueError(f"{name} must be within ±{lim:g} deg, got {value:g}")
         euler = to_si(euler_deg, "deg")
         self.artists.update(euler)
+        self._project_polygons()
         return FramesResult(euler=euler, C_bn=dcm_from_euler(euler), heading_deg=float(heading_from_yaw_deg(yaw)))
 
     def describe(self, result: FramesResult) -> str:
         return result.summary()
+
+    def caption_artists(self) -> list:
+        """The title (pitch, roll, yaw): the live widget's sliders and text show them."""
+        return [self.artists.ax.title]
+
+    def _project_polygons(self) -> None:
+        """Project the outline and fin with the current view and give them the depth-sorted z-orders a full
+        3-D draw gives (farther first, from just above the axes), so that a blitted frame stacks them as a
+        full draw does. Before the first draw there is no projection yet: the full draw does it."""
+        ax = self.artists.ax
+        if getattr(ax, "M", None) is None:
+            return
+        offset = max(axis.get_zorder() for axis in ax._axis_map.values()) + 1
+        polygons = sorted((self.artists.outline, self.artists.fin), key=lambda c: c.do_3d_projection(), reverse=True)
+        for i, polygon in enumerate(polygons):
+            polygon.set_zorder(offset + i)
+
+    def dynamic_artists(self) -> list:
+        """The body axes, their labels, the nose shadow, outline and fin, in the order a full draw stacks
+        them; the reference axes, the compass ring and its labels stay in the cached background (the view
+        never changes). With the title shown (the static figure) every frame is a full draw: the 3-D axes
+        place their title only when drawn whole."""
+        a = self.artists
+        if a.ax.title.get_visible():
+            return []
+        moving = [*a.axis_lines, a.nose_shadow, a.outline, a.fin, *a.axis_labels]
+        return sorted(moving, key=lambda artist: artist.get_zorder())
 
 
 @dataclass

@@ -2,8 +2,8 @@
 
 Per notebook: open it, wait for the kernel to be connected and idle, Run All, wait until every code
 cell has run; no error or stderr output (warnings included), no widget shown as text, no figure shown
-twice (a stray re-display of an explorer's figure), no slider label cut off. Per slider: five arrow-key
-presses and one drag, each waiting until the output image has changed and been decoded; the
+twice (a stray re-display of an explorer's figure), no slider label cut off. Per slider, once the page
+has gone idle (as a student reads before pressing): eight arrow-key presses and one drag, each waiting until the output image has changed and been decoded; the
 latencies (key press → new image decoded) go to ``build/browser/latency.json`` and a screenshot of
 each slider's output to ``build/browser/``. Latency is reported, never asserted: the targets
 (median < 100 ms, p90 < 150 ms) are read off the JSON and ``benchmarks/bench_browser.py``.
@@ -21,6 +21,18 @@ from .conftest import OUT, ROOT, TOKEN
 
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 RUN_TIMEOUT_S = 240.0
+PRESSES = 8          # arrow-key presses per slider (median and p90 of these)
+
+# Resolves once the page's main thread has been idle for five idle periods in a row (about 0.25 s), or
+# after 15 s. A student reads before touching a slider: after Run All the page is still typesetting
+# maths and painting outputs for a while, and scrolling paints the newly visible ones; measured without
+# this wait, that work lands in the first key press.
+_PAGE_IDLE = """() => new Promise(resolve => {
+  let quiet = 0; const t0 = performance.now();
+  const tick = d => { quiet = d.timeRemaining() >= 45 ? quiet + 1 : 0;
+    if (quiet >= 5 || performance.now() - t0 > 15000) resolve(performance.now() - t0);
+    else requestIdleCallback(tick, { timeout: 1000 }); };
+  requestIdleCallback(tick, { timeout: 1000 }); })"""
 
 _KERNEL_READY = """() => { const w = window.jupyterapp && window.jupyterapp.shell.currentWidget;
   const k = w && w.sessionContext && w.sessionContext.session && w.sessionContext.session.kernel;
@@ -150,16 +162,18 @@ def test_notebook_runs_and_every_slider_redraws(page, lab, results, path):
     shut_down_kernels(lab)
     open_and_run(page, lab, path.name)
     page.wait_for_timeout(500)                       # let the widget views render
+    page.evaluate(_PAGE_IDLE)
     problems = page.evaluate(_OUTPUT_PROBLEMS)
     assert not problems, f"{path.name}: {problems}"
     labels = page.evaluate(_SLIDER_LABELS)
     records = []
     for i, label in enumerate(labels):
         page.locator(".widget-slider").nth(i).scroll_into_view_if_needed()
+        page.evaluate(_PAGE_IDLE)
         keys = []
         handle = page.locator(".widget-slider").nth(i).locator(".noUi-handle")
         key = "ArrowRight"
-        for _ in range(5):
+        for _ in range(PRESSES):
             now, lo, hi = (float(handle.get_attribute(a)) for a in ("aria-valuenow", "aria-valuemin", "aria-valuemax"))
             if (key == "ArrowRight" and now >= hi - 1e-9 * abs(hi)) or (key == "ArrowLeft" and now <= lo + 1e-9 * abs(lo)):
                 key = "ArrowLeft" if key == "ArrowRight" else "ArrowRight"     # at an end: turn back
