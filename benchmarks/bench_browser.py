@@ -109,12 +109,18 @@ def main(argv: list[str] | None = None) -> int:
     if not LATENCY.is_file():
         print(f"\nno browser latencies: {LATENCY} is missing (run with --run, or the browser tests first)")
         return 0
+    latency = json.loads(LATENCY.read_text(encoding="utf-8"))
     print("\nBrowser: key press -> new image decoded (median / p90 of the presses; one drag), target < 100 / 150 ms")
-    for nb, sliders in json.loads(LATENCY.read_text(encoding="utf-8")).items():
+    for nb, sliders in latency.items():
         for s in sliders:
             flag = "" if s["median_ms"] < 100 and s["p90_ms"] < 150 else "   <- over target"
             print(f"  {nb:34s} {s['slider'][:24]:24s} {s['median_ms']:7.1f} {s['p90_ms']:7.1f}"
                   f"  drag {s['drag_ms']:7.1f}{flag}")
+    warm = {nb: s[0]["warm_up_ms"] for nb, s in latency.items() if s and "warm_up_ms" in s[0]}
+    if warm:
+        print("\nFirst touch of a freshly run page (one press and back, not in the figures above):")
+        for nb, ms in warm.items():
+            print(f"  {nb:34s} {' '.join(f'{v:7.1f}' for v in ms)}")
     return 0
 
 

@@ -93,6 +93,7 @@ __all__ = [
     "simulated_drift",
     "SAMPLE_TYPES",
     "coning_drift",
+    "coning_drifts",
     "residual_drift_series",
     "compensation_limit",
     "small_angle_drift",
@@ -835,11 +836,9 @@ def _half_angle_pair(q: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.nd
     return sgn * np.linalg.norm(q[..., 1:], axis=-1), q[..., 0]
 
 
-def _drift_one(spec: AlgorithmSpec, alpha, Omega, T, metric: str, compensate: bool = True) -> np.ndarray:
+def _drift_of_update(spec: AlgorithmSpec, phi_a, first, alpha, Omega, T, metric: str) -> np.ndarray:
+    """Drift rate (rad/s) under ``metric`` of one update (phi_a, Δθ_alg) of :func:`_one_update`."""
     h = spec.span * T
-    phi_a, first = _one_update(spec, alpha, Omega, T)
-    if not compensate:
-        phi_a = first
     if metric == "coning":
         exact = coning_rotvec(alpha, Omega, 0.0, h) - coning_dtheta(alpha, Omega, 0.0, h)
         return ((phi_a - first) - exact)[..., 2] / h
@@ -889,6 +888,18 @@ def coning_drift(algorithms, half_angle, cone_rate, dt, metric: str = "attitude"
         Attitude-metric values below :func:`drift_floor` are rounding noise.
     """
     check_choice(metric, "metric", DRIFT_METRICS)
+    return coning_drifts(algorithms, half_angle, cone_rate, dt, (metric,), compensate)[metric]
+
+
+def coning_drifts(algorithms, half_angle, cone_rate, dt, metrics=DRIFT_METRICS,
+                  compensate: bool = True) -> dict[str, np.ndarray]:
+    """:func:`coning_drift` under several ``metrics`` at once: ``{metric: drift}``, each exactly what
+    :func:`coning_drift` returns for it; each algorithm's update is computed once for all metrics."""
+    metrics = tuple(metrics)
+    if not metrics:
+        raise ValueError("metrics must name at least one of " + ", ".join(DRIFT_METRICS))
+    for m in metrics:
+        check_choice(m, "metric", DRIFT_METRICS)
     names = [algorithms] if isinstance(algorithms, str) else list(algorithms)
     specs = [algorithm_spec(n) for n in names]
     alpha = as_array(half_angle, "half_angle")
@@ -899,8 +910,14 @@ def coning_drift(algorithms, half_angle, cone_rate, dt, metric: str = "attitude"
     if np.any(alpha < 0) or np.any(alpha > np.pi / 2):
         raise ValueError("half_angle must be in [0, pi/2]")
     alpha, Omega, T = np.broadcast_arrays(alpha, Omega, T)
-    out = np.stack([_drift_one(s, alpha, Omega, T, metric, compensate) for s in specs])
-    return out[0] if isinstance(algorithms, str) else out
+    rows: dict[str, list] = {m: [] for m in metrics}
+    for spec in specs:
+        phi_a, first = _one_update(spec, alpha, Omega, T)
+        if not compensate:
+            phi_a = first
+        for m in metrics:
+            rows[m].append(_drift_of_update(spec, phi_a, first, alpha, Omega, T, m))
+    return {m: (r[0] if isinstance(algorithms, str) else np.stack(r)) for m, r in rows.items()}
 
 
 def drift_floor(cone_rate) -> np.ndarray:

@@ -432,3 +432,20 @@ def test_simulated_drift_agrees_with_the_one_update_closed_form():
             A.coning_drift(name, m.half_angle, m.cone_rate, T, "attitude"), rel=5e-3)
     # mean-rate samples change nothing for an increment algorithm
     assert A.simulated_drift("inc-2-opt", m, T, 600, samples="mean") == A.simulated_drift("inc-2-opt", m, T, 600)
+
+
+def test_coning_drifts_equal_coning_drift_per_metric():
+    """The all-metrics form shares each algorithm's update between the metrics: every value is bit for
+    bit the single-metric one, with and without compensation, for one name or many."""
+    Om = 2 * np.pi * np.geomspace(0.1, 200.0, 17)
+    for names in (list(A.ALGORITHMS), "rk4"):
+        for compensate in (True, False):
+            both = A.coning_drifts(names, 0.02, Om, 5e-3, compensate=compensate)
+            assert set(both) == set(A.DRIFT_METRICS)
+            for m in A.DRIFT_METRICS:
+                np.testing.assert_array_equal(both[m], A.coning_drift(names, 0.02, Om, 5e-3, m, compensate))
+    assert set(A.coning_drifts("inc-1", 0.02, Om, 5e-3, ("coning",))) == {"coning"}
+    with pytest.raises(ValueError, match="metric"):
+        A.coning_drifts("inc-1", 0.02, Om, 5e-3, ("coning", "speed"))
+    with pytest.raises(ValueError, match="metrics"):
+        A.coning_drifts("inc-1", 0.02, Om, 5e-3, ())

@@ -169,3 +169,20 @@ def test_chinese_title_draws_without_missing_glyph_warnings(recwarn):
         ax.set_title(P.zh("光纤惯导技术 · Allan 方差"))
         fig.canvas.draw()
     assert not [w for w in recwarn if "missing from" in str(w.message)]
+
+
+def test_compact_ticks_keep_labels_short_at_any_magnitude():
+    """A slider can scale a linear axis over decades; compact_ticks keeps every tick label within five
+    characters (a multiplier such as "1e-4" carries the magnitude), so the frozen layout stays valid."""
+    fig = plt.figure()
+    ax = fig.add_subplot()
+    P.compact_ticks(ax.yaxis)
+    for span in (5e-5, 2e-4, 0.05, 0.2, 1.0, 20.0, 500.0, 5e4, 2e5):
+        ax.set_ylim(-span, span)
+        fig.canvas.draw()
+        labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]
+        assert labels and max(len(s) for s in labels) <= 5, (span, labels)
+        offset = ax.yaxis.get_offset_text().get_text()
+        # a multiplier when the ticks' order of magnitude is <= -2 or >= 4 (the default powerlimits)
+        assert bool(offset) == (span <= 0.05 or span >= 5e4), (span, offset)
+    plt.close(fig)

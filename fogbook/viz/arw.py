@@ -26,7 +26,7 @@ from ..validate import check_in_range, check_positive
 from matplotlib.collections import LineCollection
 
 from .explorer import Explorer, SliderSpec, sticky_log_limits, sticky_span
-from .style import loglog_grid, new_figure
+from .style import compact_ticks, loglog_grid, new_figure
 
 __all__ = ["angle_walk_figure", "arw_vs_bias_figure", "static_error_figure", "estimator_figure",
            "los_jitter_figure", "covariance_sigma", "ArwExplorer", "ArwView"]
@@ -213,6 +213,7 @@ class ArwExplorer(Explorer):
         (self._env_hi,) = ax.plot(tm, tm, "k-", lw=1.5)
         (self._env_lo,) = ax.plot(tm, -tm, "k-", lw=1.5)
         ax.set_xlim(0, tm[-1])
+        compact_ticks(ax.yaxis)
         ax.set_xlabel("time (min)")
         ax.set_title("angle walks (arcmin), ±N√t", fontsize="medium")
         self._curves = {}

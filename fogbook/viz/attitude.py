@@ -82,8 +82,8 @@ def drift_table(cone_freq_hz: float, dt: float, half_angle_deg: float,
     alpha = to_si(check_in_range(half_angle_deg, "half_angle_deg", 0.0, 90.0), "deg")
     names = tuple(algorithms)
     Om = 2 * np.pi * psi
-    c = att.coning_drift(names, alpha, Om, dt, "coning")
-    a = att.coning_drift(names, alpha, Om, dt, "attitude")
+    both = att.coning_drifts(names, alpha, Om, dt)
+    c, a = both["coning"], both["attitude"]
     return DriftTable(names, psi, dt, float(half_angle_deg), from_si(c, "deg/h"), from_si(a, "deg/h"),
                       float(from_si(att.drift_floor(Om), "deg/h")))
 
@@ -192,14 +192,13 @@ class ConingExplorer(Explorer):
         if self._curves_for != (dt, alpha):
             # the marker frequency rides along as one more grid point: one coning_drift call per metric
             Om_all = 2 * np.pi * np.append(self._psi, psi)
-            drifts = {m: from_si(att.coning_drift(self.algorithms, alpha, Om_all, dt, m), "deg/h")
-                      for m in att.DRIFT_METRICS}
+            drifts = {m: from_si(d, "deg/h") for m, d in att.coning_drifts(self.algorithms, alpha, Om_all, dt).items()}
             at_marker = {m: d[:, -1] for m, d in drifts.items()}
             self._draw_curves({m: np.abs(d[:, :-1]) for m, d in drifts.items()})
             self._curves_for = (dt, alpha)
         else:            # only the marker moved (the Ψ slider): the curves stay, the table is one frequency
-            at_marker = {m: from_si(att.coning_drift(self.algorithms, alpha, np.array([2 * np.pi * psi]), dt, m),
-                                    "deg/h")[:, 0] for m in att.DRIFT_METRICS}
+            at_marker = {m: from_si(d, "deg/h")[:, 0]
+                         for m, d in att.coning_drifts(self.algorithms, alpha, np.array([2 * np.pi * psi]), dt).items()}
         table = DriftTable(self.algorithms, psi, dt, float(half_angle_deg), at_marker["coning"],
                            at_marker["attitude"], float(from_si(att.drift_floor(2 * np.pi * psi), "deg/h")))
         for mk in self._markers:

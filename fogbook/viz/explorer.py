@@ -274,8 +274,7 @@ class Explorer:
             try:
                 canvas.draw()
                 if self._auto_layout and self._clipped(canvas.get_renderer()):
-                    self._relayout()
-                    canvas.draw()
+                    self._relayout()        # its draw ran the layout first: the buffer is the new picture
             finally:
                 for artist in dynamic:
                     artist.set_visible(True)

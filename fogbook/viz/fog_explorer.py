@@ -22,7 +22,7 @@ from ..sim.errors import FogSpec, allan_closed_form, simulate_gyro_error
 from ..units import DEG_PER_H
 from ..validate import check_nonnegative, check_positive
 from .explorer import Explorer, SliderSpec, sticky_log_limits, sticky_span
-from .style import loglog_grid
+from .style import compact_ticks, loglog_grid
 
 __all__ = ["AllanExplorer", "ExplorerState"]
 
@@ -85,6 +85,7 @@ class AllanExplorer(Explorer):
         a1.set_xlabel("time (s)")
         a1.set_ylabel("gyro output error (°/h)")
         a1.set_xlim(0, self.show_seconds)
+        compact_ticks(a1.yaxis)
         (self._est,) = a2.plot([], [], "o", ms=3, label="simulated")
         (self._model,) = a2.plot([], [], "-", label="closed form (eqs. 1-4, 1-6)")
         loglog_grid(a2, minor=False)

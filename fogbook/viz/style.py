@@ -35,7 +35,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from anyascii import anyascii
 from matplotlib import font_manager
-from matplotlib.ticker import FuncFormatter, Locator, LogLocator, MaxNLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, Locator, LogLocator, MaxNLocator, NullFormatter, ScalarFormatter
 
 from ..units import UNITS
 from ..validate import check_choice, check_int
@@ -48,6 +48,7 @@ __all__ = [
     "set_style",
     "new_figure",
     "loglog_grid",
+    "compact_ticks",
     "unit_formatter",
     "deg_formatter",
     "arcsec_formatter",
@@ -186,6 +187,26 @@ def loglog_grid(ax, *, set_scale: bool = True, minor: bool = True):
     else:
         ax.grid(False, which="minor")
     return ax
+
+
+def compact_ticks(axis, *, lo_exp: int = -2, hi_exp: int = 4):
+    """Tick labels of at most about five characters on a linear ``axis`` whose range follows a slider.
+
+    Outside 10^lo_exp <= |value| < 10^hi_exp the labels are written as mantissas with one multiplier
+    ("1e-3"), so a range of 0.0005 reads "-5 ... 5" and not "-0.0005": the labels never grow wider than
+    the layout made room for, and a slider frame never has to lay the figure out again. The multiplier
+    is drawn just inside the axes' top-left corner (a y axis) or bottom-right corner (an x axis), where
+    the frozen layout always has room for it. Returns the formatter.
+    """
+    formatter = ScalarFormatter(useOffset=False)
+    formatter.set_powerlimits((lo_exp, hi_exp))
+    axis.set_major_formatter(formatter)
+    offset = axis.get_offset_text()
+    if axis.axis_name == "y":
+        offset.set_x(0.01)
+        offset.set_verticalalignment("top")
+    offset.set_fontsize("small")
+    return formatter
 
 
 def _unit_factor(unit: str) -> float:

@@ -3,8 +3,10 @@
 Per notebook: open it, wait for the kernel to be connected and idle, Run All, wait until every code
 cell has run; no error or stderr output (warnings included), no widget shown as text, no figure shown
 twice (a stray re-display of an explorer's figure), no slider label cut off. Per slider, once the page
-has gone idle (as a student reads before pressing): eight arrow-key presses and one drag, each waiting until the output image has changed and been decoded; the
-latencies (key press → new image decoded) go to ``build/browser/latency.json`` and a screenshot of
+has gone idle (as a student reads before pressing): eight arrow-key presses and one drag, each
+waiting until the output image has changed and been decoded (before the first slider's presses, one
+press and its way back are recorded apart as the page's warm-up: the first touch runs the widget code
+paths in the browser for the first time); the latencies (key press → new image decoded) go to ``build/browser/latency.json`` and a screenshot of
 each slider's output to ``build/browser/``. Latency is reported, never asserted: the targets
 (median < 100 ms, p90 < 150 ms) are read off the JSON and ``benchmarks/bench_browser.py``.
 """
@@ -170,8 +172,17 @@ def test_notebook_runs_and_every_slider_redraws(page, lab, results, path):
     for i, label in enumerate(labels):
         page.locator(".widget-slider").nth(i).scroll_into_view_if_needed()
         page.evaluate(_PAGE_IDLE)
-        keys = []
         handle = page.locator(".widget-slider").nth(i).locator(".noUi-handle")
+        warm_up = []
+        if i == 0:
+            # the page's first slider touch runs the widget code paths for the first time (in the browser:
+            # key handling, comm send, image update); it is recorded apart, as the one-off it is
+            for key in ("ArrowRight", "ArrowLeft"):
+                ms = move(page, i, key)
+                assert ms >= 0, f"{path.name}: slider {i} ({label!r}) did not redraw after {key}"
+                warm_up.append(round(ms, 1))
+                page.wait_for_timeout(150)
+        keys = []
         key = "ArrowRight"
         for _ in range(PRESSES):
             now, lo, hi = (float(handle.get_attribute(a)) for a in ("aria-valuenow", "aria-valuemin", "aria-valuemax"))
@@ -185,7 +196,8 @@ def test_notebook_runs_and_every_slider_redraws(page, lab, results, path):
         drag = move(page, i, "drag-left" if now - lo > hi - now else "drag")      # towards the far end
         assert drag >= 0, f"{path.name}: slider {i} ({label!r}) did not redraw after a drag"
         records.append({"slider": label, "key_ms": keys, "median_ms": round(statistics.median(keys), 1),
-                        "p90_ms": round(percentile(keys, 0.9), 1), "drag_ms": round(drag, 1)})
+                        "p90_ms": round(percentile(keys, 0.9), 1), "drag_ms": round(drag, 1),
+                        **({"warm_up_ms": warm_up} if warm_up else {})})
         area = page.locator(".widget-slider").nth(i).locator("xpath=ancestor::div[contains(@class,'jp-OutputArea')][1]")
         area.screenshot(path=str(OUT / f"{path.stem}-slider{i}.png"))
     page.screenshot(path=str(OUT / f"{path.stem}.png"))
