@@ -177,7 +177,7 @@ def test_compact_ticks_keep_labels_short_at_any_magnitude():
     fig = plt.figure()
     ax = fig.add_subplot()
     P.compact_ticks(ax.yaxis)
-    for span in (5e-5, 2e-4, 0.05, 0.2, 1.0, 20.0, 500.0, 5e4, 2e5):
+    for span in (5e-5, 2e-4, 0.05, 0.1, 0.12, 0.2, 0.3, 1.0, 2.5, 20.0, 500.0, 5e4, 2e5):
         ax.set_ylim(-span, span)
         fig.canvas.draw()
         labels = [t.get_text() for t in ax.get_yticklabels() if t.get_text()]

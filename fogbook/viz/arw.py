@@ -215,7 +215,11 @@ class ArwExplorer(Explorer):
         ax.set_xlim(0, tm[-1])
         compact_ticks(ax.yaxis)
         ax.set_xlabel("time (min)")
-        ax.set_title("angle walks (arcmin), ±N√t", fontsize="medium")
+        ax.set_ylabel("angle (arcmin)")
+        # the label at a fixed distance (room for five-character ticks): wider tick labels never move it,
+        # so a slider frame never has to lay the figure out again
+        ax.yaxis.set_label_coords(-0.2, 0.5)
+        ax.set_title("angle walks, ±N√t", fontsize="medium")
         self._curves = {}
         for q in QUANTITIES:
             ax = self._axes[q]

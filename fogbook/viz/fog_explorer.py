@@ -81,11 +81,15 @@ class AllanExplorer(Explorer):
 
     def build(self, fig) -> None:
         a1, a2 = fig.subplots(1, 2)
-        (self._trace,) = a1.plot([], [], lw=0.6)
+        # above the spines (z-order 2.5), where a blitted frame draws it too: the trace starts on the left spine
+        (self._trace,) = a1.plot([], [], lw=0.6, zorder=2.6)
         a1.set_xlabel("time (s)")
         a1.set_ylabel("gyro output error (°/h)")
         a1.set_xlim(0, self.show_seconds)
         compact_ticks(a1.yaxis)
+        # the label at a fixed distance (room for five-character ticks): wider tick labels never move it,
+        # so a slider frame never has to lay the figure out again
+        a1.yaxis.set_label_coords(-0.15, 0.5)
         (self._est,) = a2.plot([], [], "o", ms=3, label="simulated")
         (self._model,) = a2.plot([], [], "-", label="closed form (eqs. 1-4, 1-6)")
         loglog_grid(a2, minor=False)
