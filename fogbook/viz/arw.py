@@ -194,7 +194,8 @@ class ArwExplorer(Explorer):
         self._cache: dict[float, tuple[StaticErrorSigma, StaticErrorSigma]] = {}
         unit = to_si(1.0, "deg/sqrt(h)")
         t, walks = angle_walks(1.0, check_positive(walk_minutes, "walk_minutes") * 60.0, 1.0, n_walks, rng=seed)
-        self._walk_t, self._walks_unit = t[::10], walks[:, ::10] / unit   # every 10 s, for N = 1 rad/sqrt(s)
+        # every 20 s (180 points of an hour's walk: ~1.5 px apart at the panel's width), for N = 1 rad/sqrt(s)
+        self._walk_t, self._walks_unit = t[::20], walks[:, ::20] / unit
         super().__init__()
 
     def sliders(self) -> dict[str, SliderSpec]:

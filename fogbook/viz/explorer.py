@@ -78,14 +78,14 @@ def encode_png(rgba) -> bytes:
     if a.ndim != 3 or a.shape[2] != 4 or a.dtype != np.uint8:
         raise ValueError(f"rgba must be an (h, w, 4) uint8 array, got shape {a.shape} dtype {a.dtype}")
     h, width = a.shape[:2]
-    rows = a[:, :, :3].reshape(h, 3 * width)
     raw = np.empty((h, 1 + 3 * width), np.uint8)
     raw[:, 0] = 2
-    raw[0, 1:] = rows[0]
-    np.subtract(rows[1:], rows[:-1], out=raw[1:, 1:])
+    pixels = raw[:, 1:].reshape(h, width, 3)        # a view: the RGB bytes are written in place, no copies
+    pixels[0] = a[0, :, :3]
+    np.subtract(a[1:, :, :3], a[:-1, :, :3], out=pixels[1:])
     header = struct.pack(">IIBBBBB", width, h, 8, 2, 0, 0, 0)          # 8-bit truecolour, no interlace
     return (b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header)
-            + _png_chunk(b"IDAT", zlib.compress(raw.tobytes(), _PNG_COMPRESSION)) + _png_chunk(b"IEND", b""))
+            + _png_chunk(b"IDAT", zlib.compress(raw, _PNG_COMPRESSION)) + _png_chunk(b"IEND", b""))
 
 
 def sticky_log_limits(current: tuple[float, float], lo: float, hi: float, *, margin: float = 1.0) -> tuple[float, float]:
