@@ -200,7 +200,11 @@ class AllanExplorer(Explorer):
         return res
 
     def describe(self, result: AllanResult) -> str:
-        return ""  # the title carries the numbers
+        """The title's line (sample time, record length, number of taus): the live widget shows it as text."""
+        return self._title.get_text()
+
+    def caption_artists(self) -> list:
+        return [self._title]
 
     def dynamic_artists(self) -> list:
         """The axis limits are fixed in build(): every frame is blitted."""
