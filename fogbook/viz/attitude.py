@@ -127,7 +127,7 @@ class ConingExplorer(Explorer):
     """
 
     figsize = (10.0, 3.9)
-    dpi = 80                       # ~800 x 310 px keeps one blitted redraw + PNG near 30 ms
+    dpi = 80                       # ~800 x 310 px keeps one blitted redraw + PNG near 10 ms
 
     def __init__(self, algorithms=DEFAULT_ALGORITHMS, freq_range_hz=(0.1, 200.0), points: int = 160) -> None:
         self.algorithms = tuple(att.algorithm_spec(n).name for n in algorithms)

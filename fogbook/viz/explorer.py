@@ -166,7 +166,7 @@ class SliderSpec:
 class Explorer:
     """Base class of fogbook's explorers (see the module docstring for the contract)."""
 
-    #: figure size (inches) and dpi of the live figure; modest sizes keep a redraw near 30 ms
+    #: figure size (inches) and dpi of the live figure; modest sizes keep a blitted frame near 10 ms
     figsize: tuple[float, float] = (8.0, 3.6)
     dpi: int = 90
 
