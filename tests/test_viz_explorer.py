@@ -202,6 +202,10 @@ def test_sticky_log_limits_move_only_when_the_data_leave_them():
     for bad in ((0.0, 1.0), (1.0, 0.5), (1.0, np.inf)):
         with pytest.raises(ValueError, match="sticky_log_limits"):
             sticky_log_limits((1.0, 10.0), *bad)
+    with pytest.raises(ValueError, match="margin"):
+        sticky_log_limits((1.0, 10.0), 2.0, 5.0, margin=-1.0)
+    with pytest.raises(ValueError, match="current"):
+        sticky_log_limits((1.0,), 2.0, 5.0)
 
 
 def test_sticky_span_has_hysteresis():
@@ -211,6 +215,8 @@ def test_sticky_span_has_hysteresis():
     assert sticky_span(0.0, 0.4) == 1.0
     with pytest.raises(ValueError, match="sticky_span"):
         sticky_span(1.0, np.nan)
+    with pytest.raises(ValueError, match="shrink"):
+        sticky_span(1.0, 0.5, shrink=1.0)
 
 
 def test_captions_live_in_the_html_text_of_the_widget_and_in_the_static_figure():

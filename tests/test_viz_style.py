@@ -185,4 +185,8 @@ def test_compact_ticks_keep_labels_short_at_any_magnitude():
         offset = ax.yaxis.get_offset_text().get_text()
         # a multiplier when the ticks' order of magnitude is <= -2 or >= 4 (the default powerlimits)
         assert bool(offset) == (span <= 0.05 or span >= 5e4), (span, offset)
+    with pytest.raises(ValueError, match="y axis"):
+        P.compact_ticks(ax.xaxis)
+    with pytest.raises(ValueError, match="lo_exp < hi_exp"):
+        P.compact_ticks(ax.yaxis, lo_exp=3, hi_exp=3)
     plt.close(fig)

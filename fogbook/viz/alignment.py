@@ -43,6 +43,7 @@ _LABELS = {"static": "static (mean)", "sway": "sway-compensated", "inertial": "i
 #: s between the explorer's history points: the slider's step, except for the sway method, which re-aligns
 #: the whole record up to each point (its other times are aligned when the slider reaches them)
 _HISTORY_STEP = {"static": 10.0, "sway": 30.0, "inertial": 10.0}
+_LATITUDE = 34.0 * DEG    # of the explorer's swaying base
 
 
 def fig_instantaneous(t, err):
@@ -307,10 +308,9 @@ class AlignmentExplorer(Explorer):
             amp = (amplitude_deg, 0.8 * amplitude_deg, 0.5 * amplitude_deg)
             truth = study.ship_motion(self.max_time, self.fs, amp)
             data = self._imu.measure(truth, rng=self.seed)
-            lat = 34.0 * DEG
             runs = {}
             for m in study.METHODS:
-                r = study.run_method(m, data.dtheta, data.dv, data.dt, lat, history_step=_HISTORY_STEP[m])
+                r = study.run_method(m, data.dtheta, data.dv, data.dt, _LATITUDE, history_step=_HISTORY_STEP[m])
                 idx = np.round(r.t * self.fs).astype(int)
                 hist = al.attitude_error(dcm_from_euler(r.euler_history), dcm_from_quat(truth.q_bn[idx]))
                 runs[m] = (r.t, hist)
@@ -332,7 +332,7 @@ class AlignmentExplorer(Explorer):
                 if k.size:
                     out[m] = hist[k[0]]
                 else:
-                    r = study.run_method(m, data.dtheta[:n], data.dv[:n], data.dt, 34.0 * DEG, history_step=n / self.fs)
+                    r = study.run_method(m, data.dtheta[:n], data.dv[:n], data.dt, _LATITUDE, history_step=n / self.fs)
                     out[m] = al.attitude_error(r.C_bn, C_true)
             self._finals[key] = out
         return self._finals[key]

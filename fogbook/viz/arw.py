@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.ticker import LogLocator, NullLocator
 
 from ..arw import QUANTITIES, ArwEstimate, StaticErrorSigma, arw_bias_crossover, los_jitter, static_error_sigma
@@ -22,8 +23,6 @@ from ..earth import radii
 from ..studies.arw import angle_walks
 from ..units import from_si, to_si
 from ..validate import check_in_range, check_positive
-
-from matplotlib.collections import LineCollection
 
 from .explorer import Explorer, SliderSpec, sticky_log_limits, sticky_span
 from .style import compact_ticks, loglog_grid, new_figure

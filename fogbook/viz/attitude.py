@@ -190,17 +190,15 @@ class ConingExplorer(Explorer):
         psi = check_positive(cone_freq_hz, "cone_freq_hz")
         alpha = to_si(check_in_range(half_angle_deg, "half_angle_deg", 0.0, 90.0), "deg")
         if self._curves_for != (dt, alpha):
-            # the marker frequency rides along as one more grid point: one coning_drift call per metric
+            # the marker frequency rides along as one more grid point: one coning_drifts call for both metrics
             Om_all = 2 * np.pi * np.append(self._psi, psi)
             drifts = {m: from_si(d, "deg/h") for m, d in att.coning_drifts(self.algorithms, alpha, Om_all, dt).items()}
-            at_marker = {m: d[:, -1] for m, d in drifts.items()}
+            table = DriftTable(self.algorithms, psi, dt, float(half_angle_deg), drifts["coning"][:, -1],
+                               drifts["attitude"][:, -1], float(from_si(att.drift_floor(Om_all[-1]), "deg/h")))
             self._draw_curves({m: np.abs(d[:, :-1]) for m, d in drifts.items()})
             self._curves_for = (dt, alpha)
         else:            # only the marker moved (the Ψ slider): the curves stay, the table is one frequency
-            at_marker = {m: from_si(d, "deg/h")[:, 0]
-                         for m, d in att.coning_drifts(self.algorithms, alpha, np.array([2 * np.pi * psi]), dt).items()}
-        table = DriftTable(self.algorithms, psi, dt, float(half_angle_deg), at_marker["coning"],
-                           at_marker["attitude"], float(from_si(att.drift_floor(2 * np.pi * psi), "deg/h")))
+            table = drift_table(psi, dt, half_angle_deg, self.algorithms)
         for mk in self._markers:
             mk.set_xdata([cone_freq_hz, cone_freq_hz])
         self._title.set_text(f"T = {dt_ms:.3g} ms (f = {1 / dt:.0f} Hz), α = {half_angle_deg:.3g}°, "

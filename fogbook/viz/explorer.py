@@ -98,6 +98,10 @@ def sticky_log_limits(current: tuple[float, float], lo: float, hi: float, *, mar
     """
     if not (lo > 0 and hi >= lo and math.isfinite(hi)):
         raise ValueError(f"sticky_log_limits needs 0 < lo <= hi < inf, got lo={lo}, hi={hi}")
+    if not (math.isfinite(margin) and margin >= 0):
+        raise ValueError(f"sticky_log_limits needs a finite margin >= 0 (decades), got {margin}")
+    if len(current) != 2:
+        raise ValueError(f"current must be the axis limits (lo, hi), got {current!r}")
     d0, d1 = math.log10(lo), math.log10(hi)
     c0, c1 = (math.log10(c) if c > 0 else -math.inf for c in current)
     if c0 <= d0 and d1 <= c1 and (c1 - c0) - (d1 - d0) <= 2 * margin + 2:
@@ -110,6 +114,8 @@ def sticky_span(current: float, peak: float, *, shrink: float = 5.0) -> float:
     ``current / shrink <= peak <= current``, else the 1-2-5 step at or above 1.5 ``peak``."""
     if not (math.isfinite(peak) and peak >= 0):
         raise ValueError(f"sticky_span needs a finite peak >= 0, got {peak}")
+    if not (math.isfinite(shrink) and shrink > 1):
+        raise ValueError(f"sticky_span needs a finite shrink > 1, got {shrink}")
     if current > 0 and current / shrink <= peak <= current:
         return current
     value = max(1.5 * peak, 1e-12)

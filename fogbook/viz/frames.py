@@ -225,7 +225,7 @@ class FramesExplorer(Explorer):
         ax = self.artists.ax
         if getattr(ax, "M", None) is None:
             return
-        offset = max(axis.get_zorder() for axis in ax._axis_map.values()) + 1
+        offset = max(axis.get_zorder() for axis in (ax.xaxis, ax.yaxis, ax.zaxis)) + 1
         polygons = sorted((self.artists.outline, self.artists.fin), key=lambda c: c.do_3d_projection(), reverse=True)
         for i, polygon in enumerate(polygons):
             polygon.set_zorder(offset + i)

@@ -190,23 +190,26 @@ def loglog_grid(ax, *, set_scale: bool = True, minor: bool = True):
 
 
 def compact_ticks(axis, *, lo_exp: int = -2, hi_exp: int = 4):
-    """Tick labels of at most about five characters on a linear ``axis`` whose range follows a slider.
+    """Tick labels of at most five characters on a linear y ``axis`` whose range follows a slider.
 
-    Ticks fall on 1, 2 or 5 times a power of ten. Outside 10^lo_exp <= |value| < 10^hi_exp the labels are
-    written as mantissas with one multiplier
-    ("1e-3"), so a range of 0.0005 reads "-5 ... 5" and not "-0.0005": the labels never grow wider than
-    the layout made room for, and a slider frame never has to lay the figure out again. The multiplier
-    is drawn just inside the axes' top-left corner (a y axis) or bottom-right corner (an x axis), where
-    the frozen layout always has room for it. Returns the formatter.
+    Ticks fall on 1, 2 or 5 times a power of ten. When the ticks' order of magnitude is <= ``lo_exp``
+    or >= ``hi_exp`` the labels are mantissas with one multiplier ("1e-3"), so a range of 0.0005 reads
+    "-5 ... 5" and not "-0.0005": the labels never grow wider than the layout made room for, and a
+    slider frame never has to lay the figure out again. The multiplier is drawn just inside the axes'
+    top-left corner, where the frozen layout always has room for it. Returns the formatter.
+    Raises ``ValueError`` for an x axis or ``lo_exp >= hi_exp``.
     """
+    if getattr(axis, "axis_name", None) != "y":
+        raise ValueError(f"compact_ticks needs a y axis (ax.yaxis), got {axis!r}")
+    if not lo_exp < hi_exp:
+        raise ValueError(f"compact_ticks needs lo_exp < hi_exp, got {lo_exp}, {hi_exp}")
     formatter = ScalarFormatter(useOffset=False)
     formatter.set_powerlimits((lo_exp, hi_exp))
     axis.set_major_formatter(formatter)
     axis.set_major_locator(MaxNLocator(nbins=6, steps=[1, 2, 5, 10]))   # no 2.5 steps: "-0.075" needs 6 characters
     offset = axis.get_offset_text()
-    if axis.axis_name == "y":
-        offset.set_x(0.01)
-        offset.set_verticalalignment("top")
+    offset.set_x(0.01)
+    offset.set_verticalalignment("top")
     offset.set_fontsize("small")
     return formatter
 
