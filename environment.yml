@@ -1,6 +1,7 @@
 # conda / mamba environment for fogbook (classroom or personal machine):
 #   conda env create -f environment.yml && conda activate fogbook
 # fogbook itself and filterpy 2.0.0 come from PyPI (pip inside conda); the rest from conda-forge.
+# It holds the core packages, the `notebooks` extra and the `test` extra (see pyproject.toml).
 name: fogbook
 channels:
   - conda-forge
@@ -11,6 +12,8 @@ dependencies:
   - scipy>=1.10
   - matplotlib>=3.7
   - control>=0.10,<0.11
+  - anyascii>=0.3
+  # the `notebooks` extra
   - ipywidgets>=8.0
   - jupyterlab>=4.0
   - nbclient>=0.9
@@ -18,12 +21,15 @@ dependencies:
   - nbconvert>=7.0
   - ipykernel>=6.25
   - jupyter-server-mathjax>=0.2.6
-  - anyascii>=0.3
+  - mistune>=2.0
+  # the `test` extra
   - pytest>=8.0
   - pytest-xdist>=3.5
   - statsmodels>=0.14
+  - h5py>=3.0
   - pip:
       - filterpy==2.0.0
       - nbval>=0.11
       - allantools>=2019.9
+      - rosbags>=0.10
       - -e .

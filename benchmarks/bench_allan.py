@@ -4,8 +4,8 @@ the noise fit on the real record, and (``--long``) a 24 h, 1 kHz, three-axis rec
 BENCHMARKS and PEERS share keys, so ``python benchmarks/run.py --only allan`` prints the
 speed ratio. Run this file directly for a quick comparison (best of 3). Both sides are
 single-threaded (fogbook keeps each BLAS dot call below OpenBLAS's threading threshold:
-a threaded dot stalled whenever the other core was busy, 0.2 s -> 2 s per call), but
-memory-bound work still slows down by 20-40 % when another process shares the machine.
+a threaded dot stalled whenever the other core was busy), but memory-bound work still slows
+down when another process shares the machine: compare ratios of paired runs, not single times.
 
 ``python benchmarks/bench_allan.py --long [--dir DIR]`` writes a 24 h x 1 kHz x 3-axis
 record (8.64e7 samples per axis, 2.1 GB .npy) and measures, each in a fresh process so that

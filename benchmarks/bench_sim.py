@@ -5,9 +5,9 @@ Workloads
 imu_1h_200hz_all_errors   1 h of a full 6-axis IMU at 200 Hz (720 000 samples per axis) with every
                           gyro term (ARW, bias instability, RRW, ramp, quantisation, Markov, sinusoid,
                           bias, scale factor, nonlinearity, temperature) and every accelerometer term,
-                          misaligned triads; static truth prebuilt. Peers quoted in the issue take
-                          10-30 s for this (gnss-ins-sim about 28 s, pyins IMU generation about 10 s,
-                          see /work/shared/PERFORMANCE_NOTES.md); none is installed here.
+                          misaligned triads; static truth prebuilt. The peer simulators named in the
+                          issue (gnss-ins-sim, pyins' IMU generation) are not timed here, so no
+                          comparison with them is claimed.
 static_truth_1h_200hz     the static truth (Earth rate and gravity) for the same hour
 gyro_error_1h_200hz       one gyro axis, all error terms (simulate_gyro_error)
 ship_sway_truth_10min     ship-sway truth, 10 min at 200 Hz (Gauss-Legendre quadrature)

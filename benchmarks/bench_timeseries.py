@@ -3,8 +3,9 @@
 
 ``arma_acf`` solves the Brockwell-Davis linear system for the first max(p, q) + 1 lags and recurses for
 the rest, so its cost no longer depends on how close the AR roots are to the unit circle (the old
-psi-truncation asked for 40-216 GiB near a unit root). ``fit_ar_plus_noise`` took 90 s on 1 500
-samples of a bias-instability record because of that; the target now is < 0.1 s for 1 500 samples.
+psi-truncation asked for 40-216 GiB near a unit root), which made ``fit_ar_plus_noise`` slow on a
+bias-instability record; the target now is < 0.1 s for 1 500 samples (figures: the results file
+``benchmarks/results/timeseries.json`` that ``benchmarks/run.py`` writes).
 statsmodels' ``arma_acovf`` is the peer for the autocovariance (same keys in PEERS).
 
 Run ``python benchmarks/run.py --only timeseries``, or this file directly for a quick best-of-5.

@@ -27,3 +27,19 @@ def rng(seed_or_generator=None) -> np.random.Generator:
     if seed_or_generator < 0:
         raise ValueError(f"rng seed must be >= 0, got {seed_or_generator}")
     return np.random.default_rng(int(seed_or_generator))
+
+
+def check_seeds(seeds, name: str = "seeds", n: int | None = None) -> tuple[int, ...]:
+    """Distinct whole seeds >= 0, two or more (exactly ``n`` when given), as a tuple of ints.
+
+    For the ``seeds=`` argument of the Monte Carlo studies: one seed per run, so that each run's value
+    can enter an ensemble (:func:`fogbook.book.claims.seed_set`) under its own seed.
+    """
+    arr = np.asarray(seeds)
+    if arr.ndim != 1 or arr.size < 2 or not (arr.dtype.kind in "iu") or np.any(arr < 0):
+        raise ValueError(f"{name} must be a 1-D sequence of two or more whole seeds >= 0, got {seeds!r}")
+    if np.unique(arr).size != arr.size:
+        raise ValueError(f"{name} must be distinct")
+    if n is not None and arr.size != n:
+        raise ValueError(f"{name} needs one seed per run: {n} runs, {arr.size} seeds")
+    return tuple(int(s) for s in arr)

@@ -81,6 +81,7 @@ from scipy.integrate import quad
 from scipy.optimize import minimize, nnls
 from scipy.special import digamma, gammaincinv, ndtri, polygamma, sici
 
+from .recordcheck import RecordCheck, RecordError, check_columns, declared_fs, record_channels, stretches
 from .units import UG_PER_H, UG_PER_SQRT_H, UNITS
 from .validate import as_array, check_choice, check_in_range, check_int, check_nonnegative, check_positive
 
@@ -92,7 +93,7 @@ __all__ = [
     "BIAS_INSTABILITY_FACTOR", "TermEstimate", "NoiseFit", "fit_noise_terms", "FitWarning", "FitError",
     "SlopeReadoff", "slope_readoff", "allan_variance_reference", "bias_function_b1", "noise_alpha_b1",
     "bias_stability", "GYRO_UNITS", "ACCEL_UNITS", "quantity_of_unit", "AxisNoise", "ImuNoiseReport",
-    "imu_noise_report", "analyse_axis",
+    "imu_noise_report", "analyse_axis", "RecordError",
 ]
 
 #: rate-of-turn units an Allan curve may carry (keys of fogbook.units.UNITS)
@@ -619,6 +620,8 @@ def allan_deviation(
     noise="auto",
     unit: str | None = None,
     overwrite: bool = False,
+    valid=None,
+    breaks: Sequence[int] = (),
 ):
     """Allan deviation of a gyro or accelerometer record (Book §1.2.1, eq. 1-1; confidence §1.2.3).
 
@@ -651,6 +654,14 @@ def allan_deviation(
     overwrite : bool
         Let the octave-tau path use a 1-D float64 ``rate`` as its working array (its
         content is destroyed): one record in memory instead of two, for long records.
+    valid : (N,) bool array, optional
+        Samples to use (False: a knock, a spike, a saturated run found by
+        :func:`fogbook.data.check_record`). The Allan variance is then computed around the
+        left-out samples, see :func:`_allan_masked`.
+    breaks : sequence of int
+        Sample indices where a new stretch of the record begins (after a gap in the time
+        stamps, a step in the mean): no cluster pair straddles a break; the stretches'
+        sums are pooled.
 
     Returns
     -------
@@ -670,6 +681,10 @@ def allan_deviation(
     confidence = check_in_range(confidence, "confidence", 0.0, 1.0, inclusive=False)
     if not isinstance(overlapping, (bool, np.bool_)):
         raise TypeError(f"overlapping must be a bool, got {type(overlapping).__name__}")
+    if valid is not None or len(breaks):
+        if input == "angle":
+            raise ValueError("valid and breaks need rate or increment input, not input='angle'")
+        return _allan_masked(data, fs, taus, bool(overlapping), input, confidence, noise, unit, valid, breaks)
     n = data.size - 1 if input == "angle" else data.size
     ms = averaging_factors(n, taus, fs, overlapping=bool(overlapping))
     # identify the noise before the sums, which may overwrite the data
@@ -686,6 +701,101 @@ def allan_deviation(
         taus=taus_s, adev=np.sqrt(avar), avar=avar, m=ms, n_clusters=n // ms, n_terms=n_terms,
         edf=edf, alpha=alpha, ci_low=lo, ci_high=hi, book_delta=book_relative_error(n, ms),
         fs=fs, n_samples=n, overlapping=bool(overlapping), confidence=confidence, unit=unit,
+    )
+
+
+#: a cluster with fewer than this fraction of its samples valid is not used by the masked estimator
+_MIN_VALID_FRACTION = 0.9
+
+
+def _allan_masked(data, fs, taus, overlapping, kind, confidence, noise, unit, valid, breaks) -> AllanResult:
+    """Allan variance around left-out samples and across breaks (used by :func:`allan_deviation`).
+
+    In each stretch between breaks, cluster k holds C_k valid samples with mean ybar_k (cumulative
+    sums of the values and of the valid flags); a pair of neighbouring clusters is used when both
+    have at least 90 % of their m samples valid. For white rate noise of variance s^2 per sample,
+    E[(ybar_b - ybar_a)^2 / 2] = (s^2/m) h with h = m (1/C_a + 1/C_b) / 2, so
+
+        sigma^2(tau) = sum (ybar_b - ybar_a)^2 / 2  /  sum h
+
+    over the used pairs of every stretch is unbiased for white noise (and equals the ordinary
+    estimator when nothing is left out: h = 1); for correlated noise a cluster missing a few
+    samples has nearly the full cluster's mean, so the correction is at most the left-out fraction.
+    EDF: each stretch's (:func:`edf_overlapping` of its length, or :func:`edf_nonoverlapping`) times
+    the fraction of its pairs used, summed over stretches (independent stretches add). The noise
+    is identified on the longest stretch, its left-out samples interpolated.
+    """
+    n = data.size
+    v = np.ones(n, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
+    if v.shape != (n,):
+        raise ValueError(f"valid must be a bool array of shape ({n},) like rate, got shape {v.shape}")
+    for b in breaks:
+        if isinstance(b, bool) or not isinstance(b, (int, np.integer)) or not 0 <= int(b) <= n:
+            raise ValueError(f"breaks must be sample indices in [0, {n}], got {b!r}")
+    segs = stretches(n, v, breaks)
+    if not segs:
+        raise ValueError("valid and breaks leave no stretch of 3 or more samples to analyse")
+    scale = fs if kind == "increment" else 1.0
+    a0, c0 = max(segs, key=lambda ac: ac[1] - ac[0])
+    ms = averaging_factors(c0 - a0, taus, fs, overlapping=overlapping)
+    if isinstance(noise, str) and noise == "auto":
+        seg_v = v[a0:c0]
+        idx = np.flatnonzero(seg_v)
+        filled = np.interp(np.arange(c0 - a0), idx, data[a0:c0][idx]) if idx.size < seg_v.size else data[a0:c0]
+        alpha = _resolve_alpha(noise, ms / fs, filled, ms)
+    else:
+        alpha = _resolve_alpha(noise, ms / fs, data, ms)
+    sums = np.zeros(ms.size)
+    weights = np.zeros(ms.size)
+    counts = np.zeros(ms.size, dtype=np.int64)
+    edf = np.zeros(ms.size)
+    n_valid = 0
+    for a, c in segs:
+        seg_v = v[a:c]
+        length = c - a
+        n_valid += int(np.count_nonzero(seg_v))
+        y = np.where(seg_v, data[a:c] * scale, 0.0)
+        y[seg_v] -= np.mean(y[seg_v])
+        cy = np.zeros(length + 1)
+        np.cumsum(y, out=cy[1:])
+        cv = np.zeros(length + 1)
+        np.cumsum(seg_v, out=cv[1:])
+        del y
+        for i, m in enumerate(int(k) for k in ms):
+            if 2 * m > length:
+                continue
+            step = 1 if overlapping else m
+            starts = range(0, length - 2 * m + 1, step)
+            used = 0
+            for lo in range(0, len(starts), _CHUNK):
+                j = starts[lo: lo + _CHUNK]
+                sl = slice(j.start, j.stop, step)
+                s1, s2, s3 = (slice(sl.start + k * m, sl.stop + k * m, step) for k in (1, 2, 0))
+                ca, cb = cv[s1] - cv[s3], cv[s2] - cv[s1]
+                ok = (ca >= _MIN_VALID_FRACTION * m) & (cb >= _MIN_VALID_FRACTION * m)
+                if not np.any(ok):
+                    continue
+                ca, cb = ca[ok], cb[ok]
+                d = (cy[s2] - cy[s1])[ok] / cb - (cy[s1] - cy[s3])[ok] / ca
+                sums[i] += 0.5 * _dot(d, d)
+                weights[i] += float(np.sum(m * (1.0 / ca + 1.0 / cb))) * 0.5
+                used += int(ok.sum())
+            counts[i] += used
+            if used:
+                full = len(starts)
+                e = (edf_overlapping(length + 1, m, alpha[i]) if overlapping
+                     else edf_nonoverlapping(full, alpha[i], m))
+                edf[i] += float(np.squeeze(e)) * used / full
+    keep = (counts >= 2) & (weights > 0) & (sums > 0)
+    if not np.any(keep):
+        raise ValueError("no cluster time has two usable cluster pairs: the valid stretches are too short")
+    ms, alpha, sums, weights, counts, edf = ms[keep], alpha[keep], sums[keep], weights[keep], counts[keep], edf[keep]
+    avar = sums / weights
+    lo, hi = _chi2_bounds(avar, edf, confidence)
+    return AllanResult(
+        taus=ms / fs, adev=np.sqrt(avar), avar=avar, m=ms, n_clusters=n_valid // ms, n_terms=counts,
+        edf=edf, alpha=alpha, ci_low=lo, ci_high=hi, book_delta=book_relative_error(n_valid, ms),
+        fs=fs, n_samples=n_valid, overlapping=overlapping, confidence=confidence, unit=unit,
     )
 
 
@@ -728,7 +838,7 @@ def allan_variance_reference(rate, fs: float, m: int, *, overlapping: bool = Tru
     return 0.5 * sum(squares) / len(squares)
 
 
-def bias_stability(rate, fs: float, smoothing: float = 10.0) -> float:
+def bias_stability(rate, fs: float, smoothing: float = 10.0, *, valid=None, breaks: Sequence[int] = ()) -> float:
     """Bias stability (零偏稳定性) of GJB 2426A-2004, in the unit of ``rate``.
 
     The standard's definition for a static record: average the output over consecutive
@@ -741,6 +851,10 @@ def bias_stability(rate, fs: float, smoothing: float = 10.0) -> float:
     a rate here.) Unlike the Allan bias instability B it depends on the record length:
     for n windows of bias-instability (flicker) noise E[B_s^2] = B1(n, 0) (0.664 B)^2,
     for white rate noise B_s = sigma_A(smoothing) (:func:`bias_function_b1`).
+
+    With ``valid`` (bool, per sample) and ``breaks`` (sample indices where a new stretch starts, as in
+    :func:`allan_deviation`) the windows are laid out from the start of each stretch, a window's mean
+    is that of its valid samples, and windows with fewer than 90 % of them valid are not used.
     """
     data = as_array(rate, "rate", ndim=1, min_len=2)
     fs = check_positive(fs, "fs")
@@ -748,6 +862,22 @@ def bias_stability(rate, fs: float, smoothing: float = 10.0) -> float:
     m = int(round(smoothing * fs))
     if m < 1:
         raise ValueError(f"smoothing = {smoothing} s is shorter than one sample (1/fs = {1 / fs:g} s)")
+    if valid is not None or len(breaks):
+        means = []
+        v = np.ones(data.size, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
+        for a, c in stretches(data.size, v, breaks):
+            k = (c - a) // m
+            if k < 1:
+                continue
+            vv = v[a: a + k * m].reshape(k, m)
+            cnt = vv.sum(axis=1)
+            tot = np.where(vv, data[a: a + k * m].reshape(k, m), 0.0).sum(axis=1)
+            ok = cnt >= _MIN_VALID_FRACTION * m
+            means.append(tot[ok] / cnt[ok])
+        means = np.concatenate(means) if means else np.empty(0)
+        if means.size < 2:
+            raise ValueError(f"bias_stability needs at least 2 windows of {smoothing:g} s in the valid stretches")
+        return float(np.std(means, ddof=1))
     windows = data.size // m
     if windows < 2:
         raise ValueError(f"bias_stability needs at least 2 windows of {smoothing:g} s; the record has "
@@ -934,6 +1064,10 @@ class TermEstimate:
     m/s/sqrt(h), ug, ug/sqrt(h), ug/h). ``interval_si``/``interval_datasheet`` are the
     two-sided intervals at the fit's confidence. ``active`` is False for a term the
     data do not support (``value`` 0, the interval then an upper limit, ``note`` says why).
+    ``upper_limit`` is True for a term the fit found but does not report as a value (its
+    interval (0, high) is then an upper limit): it rests on fewer than three taus (where it is a
+    quarter of the model or more), or the data
+    outside the fitted range fall significantly below its floor (``note`` says which taus).
     ``tau_range`` is the (min, max) tau in s where this term is at least half of the
     fitted model (None if nowhere); ``z`` the coefficient in units of its standard error.
     """
@@ -953,6 +1087,7 @@ class TermEstimate:
     interval_datasheet: tuple[float, float] = (math.nan, math.nan)
     z: float = math.nan
     note: str = ""
+    upper_limit: bool = False
 
     def in_unit(self, unit: str) -> tuple[float, float, float]:
         """(value, low, high) in another unit of the same dimension (e.g. "ug/sqrt(Hz)" for a VRW)."""
@@ -967,7 +1102,8 @@ class TermEstimate:
                 "unit_si": self.unit_si, "value": _num(self.value_datasheet),
                 "sigma": _num(self.sigma_datasheet), "interval": [_num(v) for v in self.interval_datasheet],
                 "unit": self.unit_datasheet, "z": _num(self.z),
-                "tau_range_s": None if self.tau_range is None else list(self.tau_range), "note": self.note}
+                "tau_range_s": None if self.tau_range is None else list(self.tau_range), "note": self.note,
+                "upper_limit": self.upper_limit}
 
 
 def _num(v: float):
@@ -986,7 +1122,11 @@ class NoiseFit:
     model in log(avar), in units of the estimator's standard deviation; ``describes``
     whether the model describes the curve over ``tau_range`` (chi2_reduced <= the limit
     and no residual or term above the data by more than 3 sigma); ``dropped`` why terms
-    were left out; ``message`` the warning text ("" when none).
+    were left out or are upper limits; ``message`` the warning text ("" when none): a
+    disturbance or non-stationarity outside the fitted range; ``note`` a quiet remark
+    (the sensor's filter roll-off at short tau, expected); ``left_out`` the tau ranges
+    outside the fit, each a dict with "taus" (low, high) and "kind" ("roll-off",
+    "disturbance" at short tau, "non-stationary" at long tau).
     """
 
     terms: dict[str, TermEstimate]
@@ -1006,6 +1146,8 @@ class NoiseFit:
     dropped: dict | None = None
     message: str = ""
     confidence: float = 0.95
+    note: str = ""
+    left_out: tuple = ()
 
     def __getitem__(self, name: str) -> TermEstimate:
         return self.terms[name]
@@ -1031,7 +1173,8 @@ class NoiseFit:
         for t in self.terms.values():
             rng = "-" if t.tau_range is None else f"{t.tau_range[0]:.3g}-{t.tau_range[1]:.3g} s"
             lo, hi = t.interval_datasheet
-            val = f"{t.value_datasheet:11.4g}" if t.active else f"{'(none)':>11s}"
+            val = (f"{t.value_datasheet:11.4g}" if t.active else f"{'(limit)':>11s}" if t.upper_limit
+                   else f"{'(none)':>11s}")
             sig = f"{t.sigma_datasheet:11.2g}" if t.active and np.isfinite(t.sigma_datasheet) else f"{'-':>11s}"
             iv = f"[{lo:9.3g}, {hi:9.3g}]" if t.active else f"< {hi:9.3g}{'':11s}" if np.isfinite(hi) else f"{'-':24s}"
             lines.append(f"{t.name:4s} {val} {sig}  {iv:24s} {t.unit_datasheet:14s} {rng}")
@@ -1048,6 +1191,8 @@ class NoiseFit:
             parts.append(f"  {k} left out: {why}")
         if self.message:
             parts.append(f"  warning: {self.message}")
+        if self.note:
+            parts.append(f"  note: {self.note}")
         if self.all_taus is not None:
             parts.append("   tau (s)     data adev    model adev   residual (sigma)")
             model = self.model_adev(self.all_taus)
@@ -1062,7 +1207,8 @@ class NoiseFit:
                 "tau_range_s": [_num(v) for v in self.tau_range], "chi2_reduced": _num(self.chi2_reduced),
                 "describes": self.describes, "confidence": self.confidence,
                 "terms": {k: t.to_dict() for k, t in self.terms.items()},
-                "dropped": dict(self.dropped or {}), "message": self.message,
+                "dropped": dict(self.dropped or {}), "message": self.message, "note": self.note,
+                "left_out": [{"taus_s": list(d["taus"]), "kind": d["kind"]} for d in self.left_out],
                 "markov_tc_s": self.markov_tc, "sine_freq_hz": self.sine_freq}
 
 
@@ -1248,6 +1394,7 @@ def fit_noise_terms(
     max_chi2: float = 3.0,
     confidence: float = 0.95,
     min_decades: float = 1.0,
+    findings=None,
 ) -> NoiseFit:
     """Identify the noise terms of an Allan curve (Book §1.2.4).
 
@@ -1272,6 +1419,19 @@ def fit_noise_terms(
     whole range is returned with ``describes=False`` and a warning (``strict=True``
     raises :class:`FitError` instead).
 
+    Graded messages: taus left out at the short end where the data lie below the model by a
+    deficit that shrinks steadily toward longer tau (at least 10 % per octave, as a sensor's
+    anti-alias or output filter makes it) are the expected roll-off, said once in ``note``; any
+    other taus left out -- data above the model, a deficit that stays (a knock's extra "ARW"
+    line above the sensor's), anything at the long end -- are a disturbance or a non-stationary
+    record: a :class:`FitWarning` naming the tau range and, with ``findings`` (those of
+    :func:`fogbook.data.check_record` for this channel), what the record check found there.
+
+    Limits, not values: a term that rests on fewer than three fitted taus (where it makes up a
+    quarter of the model or more), and a floor (bias instability, Markov) under which the data outside the fitted
+    range fall by more than 3 sigma, are reported as upper limits (``upper_limit``, ``dropped``
+    says why and which taus).
+
     Correlation: neighbouring overlapping estimates share data (correlation about 0.5 one
     octave apart for white rate noise, 0.9 for rate random walk); the residuals are whitened
     with an approximate correlation matrix, rho = exp(-octaves / l(alpha)) (generalised
@@ -1290,6 +1450,8 @@ def fit_noise_terms(
     tau_range : (tau_min, tau_max) in s: fit only there (no automatic range).
     rate_unit : unit of the rate, needed when the result carries none
         (``allan_deviation(..., unit=...)``); must agree with it otherwise.
+    findings : the record check's findings for this channel (``check_record(...).for_channel(name)``),
+        named in the warning when taus are left out; None when the record was not checked.
     """
     if not isinstance(result, AllanResult):
         raise TypeError(f"result must be an AllanResult, got {type(result).__name__}")
@@ -1325,7 +1487,7 @@ def fit_noise_terms(
     def screen(sel):
         return _solve(result.taus[sel], z_all[sel], s_all[sel], names, W=_whitener(corr[np.ix_(sel, sel)]))
 
-    chosen, message = idx, ""
+    chosen, message, note, left_out = idx, "", "", ()
     sol, dropped, before = fit_on(idx)
     if not _acceptable(sol, max_chi2):
         if auto_range and tau_range is None and not (markov or sinusoid):
@@ -1334,7 +1496,16 @@ def fit_noise_terms(
             if window is not None:
                 (i, j), (sol, dropped, before) = window
                 chosen = idx[i:j]
-                message = _outside_message(result, z_all, s_all, sol, chosen, max_chi2)
+                rolloff_from = None
+                start = _rolloff_start(result, z_all, s_all, sol, chosen, idx, findings)
+                if start is not None:  # skip the roll-off's 1/tau tail too, if the rest still supports the fit
+                    trimmed = chosen[chosen >= start]
+                    if trimmed.size >= max(len(names) + 2, 4) and trimmed.size < chosen.size:
+                        refit = fit_on(trimmed)
+                        if _acceptable(refit[0], max_chi2):
+                            rolloff_from, chosen, (sol, dropped, before) = chosen[0], trimmed, refit
+                message, note, left_out = _graded_messages(result, z_all, s_all, sol, chosen, idx, findings,
+                                                           rolloff_from)
         if chosen is idx:
             message = (f"the noise model does not describe the Allan curve over tau "
                        f"{result.taus[idx[0]]:.3g}-{result.taus[idx[-1]]:.3g} s (reduced chi2 "
@@ -1342,14 +1513,15 @@ def fit_noise_terms(
                        + (" nor over any range of a decade or more" if auto_range and tau_range is None
                           and not (markov or sinusoid) else "")
                        + ": the record is not a sum of the model's noise terms there (disturbed or "
-                         "non-stationary?); do not use these coefficients")
+                         f"non-stationary?); {_explain(findings)}; do not use these coefficients")
     describes = _acceptable(sol, max_chi2)
     if message:
         if strict:
             raise FitError(message)
         warnings.warn(message, FitWarning, stacklevel=2)
     return _make_fit(result, unit, quantity, names, sol, dropped, before, chosen, z_all, s_all,
-                     describes, message, confidence)
+                     describes, message, confidence, note=note, left_out=left_out,
+                     considered=np.flatnonzero(result.avar > 0))
 
 
 def _fit_unit(result: AllanResult, rate_unit: str | None) -> str:
@@ -1387,45 +1559,169 @@ def _best_window(t, screen, fit, n_names: int, max_chi2: float, min_decades: flo
     return None
 
 
-def _outside_message(result, z_all, s_all, sol, chosen, max_chi2) -> str:
-    model = _model_from(sol, result.taus)
+#: a filter roll-off's deficit below the model shrinks by at least this factor per octave toward longer tau
+_ROLLOFF_SHRINK = 0.9
+#: without a record check, a roll-off may take the shortest tau down to no less than this fraction of the
+#: model (an anti-alias filter at fs/20 or wider); a deeper deficit may be a knock's extra "ARW" line
+_ROLLOFF_MIN_RATIO = 0.3
+
+
+def _is_rolloff(taus, z_all, s_all, model, short, first, min_ratio: float = 0.0) -> bool:
+    """True when the left-out short taus look like a filter roll-off: every point below the model (within
+    1 sigma), the shortest by more than 3 sigma but not below ``min_ratio`` of it, and the deficit
+    ln(model/data) shrinking toward longer tau by at least 10 % per octave (plus noise) from each point
+    to the next, up to the first fitted tau."""
+    pts = np.concatenate((short, [first]))
+    r = (z_all[short] - np.log(model[short])) / s_all[short]
+    if not (np.all(r < 1.0) and r[0] < -3.0):
+        return False
+    if math.exp((z_all[short[0]] - math.log(model[short[0]])) / 2.0) < min_ratio:
+        return False
+    deficit = -(z_all[pts] - np.log(model[pts])) / 2.0   # log adev deficit, > 0 below the model
+    sd = s_all[pts] / 2.0
+    for a, b in zip(range(pts.size - 1), range(1, pts.size)):
+        octaves = math.log2(taus[pts[b]] / taus[pts[a]])
+        if deficit[b] > _ROLLOFF_SHRINK**octaves * max(deficit[a], 0.0) + 2.0 * math.hypot(sd[a], sd[b]):
+            return False
+    return True
+
+
+def _explain(findings) -> str:
+    """What the record check found that may explain a disturbed Allan curve."""
+    if findings is None:
+        return ("check the record (fogbook.data.check_record) for knocks, spikes, steps, gaps and saturation "
+                "before trusting any term")
+    found = [f for f in findings if getattr(f, "severity", "warning") != "note"]
+    if not found:
+        return ("the record check found no knock, spike, step, gap or saturation that explains it: a disturbance "
+                "of the test itself (vibration, motion, temperature)")
+    items = [f"{f.kind} at samples {f.start}-{f.stop}" + (f" ({f.action})" if getattr(f, "action", "") else "")
+             for f in found[:4]]
+    more = f" and {len(found) - 4} more" if len(found) > 4 else ""
+    return "the record check found: " + "; ".join(items) + more
+
+
+def _rolloff_start(result, z_all, s_all, sol, chosen, idx, findings):
+    """Where a fit past a filter roll-off should start: the first fitted tau at which the roll-off's tail,
+    extrapolated as 1/tau from the last left-out tau, is below half a standard error of the Allan deviation
+    (its deficit there pulls N down otherwise); None when the short taus left out are no roll-off."""
+    taus = result.taus
+    model = _model_from(sol, taus)
+    short = idx[idx < chosen[0]]
+    if not short.size or not _is_rolloff(taus, z_all, s_all, model, short, chosen[0],
+                                         _ROLLOFF_MIN_RATIO if findings is None else 0.0):
+        return None
+    last = short[-1]
+    deficit = max(-(z_all[last] - math.log(model[last])) / 2.0, 0.0)
+    tail = deficit * taus[last] / taus[chosen]
+    ok = np.flatnonzero(tail < 0.5 * s_all[chosen] / 2.0)
+    return int(chosen[ok[0]]) if ok.size else int(chosen[-1])
+
+
+def _graded_messages(result, z_all, s_all, sol, chosen, idx, findings, rolloff_from=None):
+    """(loud message, quiet note, left_out) for the taus a windowed fit left out (see fit_noise_terms);
+    ``rolloff_from`` the first tau index of the window before it was trimmed past a roll-off's tail."""
+    taus = result.taus
+    model = _model_from(sol, taus)
     r = (z_all - np.log(model)) / s_all
-    outside = np.setdiff1d(np.arange(result.taus.size), chosen)
-    worst = outside[np.argmax(np.abs(r[outside]))]
-    lo, hi = result.taus[chosen[0]], result.taus[chosen[-1]]
-    below = result.taus[outside[outside < chosen[0]]]
-    above = result.taus[outside[outside > chosen[-1]]]
-    left = " and ".join(f"{a.min():.3g}-{a.max():.3g} s" for a in (below, above) if a.size)
-    return (f"the noise model describes the Allan curve only over tau {lo:.3g}-{hi:.3g} s (reduced chi2 "
-            f"{sol.chi2_reduced:.2f}); it does not describe tau {left} (residual {r[worst]:+.1f} sigma at "
-            f"{result.taus[worst]:.3g} s): something other than the model's noise terms (a disturbance, "
-            f"a non-stationary record) dominates there, and the coefficients hold for the fitted range only")
+    short, long_ = idx[idx < chosen[0]], idx[idx > chosen[-1]]
+    lo, hi = taus[chosen[0]], taus[chosen[-1]]
+    note, loud, left_out = "", [], []
+    if short.size:
+        edge = chosen[0] if rolloff_from is None else rolloff_from
+        head = short[short < edge]
+        if rolloff_from is not None or _is_rolloff(taus, z_all, s_all, model, short, chosen[0],
+                                                   _ROLLOFF_MIN_RATIO if findings is None else 0.0):
+            k = head[0] if head.size else short[0]
+            note = (f"below tau {taus[edge]:.3g} s the Allan curve lies under the model, by less the longer the tau "
+                    f"({math.exp((z_all[k] - math.log(model[k])) / 2):.2f} of it at {taus[k]:.3g} s): the sensor's "
+                    f"anti-alias/output filter roll-off, expected; the fit starts at {lo:.3g} s"
+                    + (", past the roll-off's tail" if rolloff_from is not None else ""))
+            left_out.append({"taus": (float(taus[short[0]]), float(taus[short[-1]])), "kind": "roll-off"})
+        else:
+            loud.append(short)
+            left_out.append({"taus": (float(taus[short[0]]), float(taus[short[-1]])), "kind": "disturbance"})
+    if long_.size:
+        loud.append(long_)
+        left_out.append({"taus": (float(taus[long_[0]]), float(taus[long_[-1]])), "kind": "non-stationary"})
+    message = ""
+    if loud:
+        parts = []
+        for sel in loud:
+            w = sel[int(np.argmax(np.abs(r[sel])))]
+            parts.append(f"{taus[sel[0]]:.3g}-{taus[sel[-1]]:.3g} s (residual {r[w]:+.1f} sigma at {taus[w]:.3g} s, "
+                         f"data {'above' if r[w] > 0 else 'below'} the model)")
+        message = (f"the noise model describes the Allan curve only over tau {lo:.3g}-{hi:.3g} s (reduced chi2 "
+                   f"{sol.chi2_reduced:.2f}); it does not describe tau {' and '.join(parts)}: a disturbance or a "
+                   f"non-stationary record, not the sensor's noise terms, dominates there; {_explain(findings)}; "
+                   f"the coefficients hold for the fitted range only")
+    return message, note, tuple(left_out)
 
 
 def _model_from(sol: _Solution, tau: np.ndarray) -> np.ndarray:
     return sum(c * _design_column(k, tau, sol.tc, sol.f) for k, c in zip(sol.names, sol.coef))
 
 
+#: fewer fitted taus than this where a term makes up at least _TERM_SHARE of the model: an upper limit
+_MIN_TERM_TAUS = 3
+_TERM_SHARE = 0.25
+#: data this many sigma below a fitted floor outside the fitted range make the floor an upper limit
+_UNDERCUT_SIGMA = 3.0
+
+
+def _limit_reasons(k, c, t, share, result, z_all, s_all, considered, chosen, sol, zq):
+    """Why term ``k`` (coefficient c) is an upper limit, and the data's bound on its coefficient."""
+    reasons, bound = [], math.inf
+    if k in ("B", "markov"):
+        unused = np.setdiff1d(considered, chosen)
+        if unused.size:
+            col = _design_column(k, result.taus[unused], sol.tc, sol.f)
+            rf = (z_all[unused] - np.log(c * col)) / s_all[unused]
+            under = unused[rf < -_UNDERCUT_SIGMA]
+            if under.size:
+                col_u = _design_column(k, result.taus[under], sol.tc, sol.f)
+                bound = float(np.min(np.exp(z_all[under] + zq * s_all[under]) / col_u))
+                reasons.append(f"the data at tau {result.taus[under].min():.3g}-{result.taus[under].max():.3g} s, "
+                               f"outside the fitted range, lie up to {-rf.min():.1f} sigma below its fitted "
+                               f"{'floor' if k == 'B' else 'plateau'}")
+    on = t[share >= _TERM_SHARE]
+    if on.size < _MIN_TERM_TAUS:
+        where = f" (tau {', '.join(f'{v:.3g}' for v in on)} s)" if on.size else ""
+        reasons.append(f"it rests on {on.size} tau point{'s' if on.size != 1 else ''}{where} (where it makes up "
+                       f"a quarter of the model or more), fewer than {_MIN_TERM_TAUS}: not a value")
+    return reasons, bound
+
+
 def _make_fit(result, unit, quantity, names, sol, dropped, before, chosen, z_all, s_all, describes,
-              message, confidence) -> NoiseFit:
+              message, confidence, *, note="", left_out=(), considered=None) -> NoiseFit:
     t = result.taus[chosen]
     zq = float(ndtri(0.5 + confidence / 2.0))
     factor = UNITS[unit]
     model_t = _model_from(sol, t)
     coef = dict(zip(sol.names, map(float, sol.coef)))
+    considered = chosen if considered is None else considered
+    dropped = dict(dropped)
     estimates = {}
     for k in names:
+        limit = False
         if k in coef:
             i = sol.names.index(k)
             c, sc = float(sol.coef[i]), float(sol.sigma[i])
             share = c * _design_column(k, t, sol.tc, sol.f) / model_t
             dom = t[share >= 0.5]
             rng = (float(dom.min()), float(dom.max())) if dom.size else None
-            active, note = c > 0, ""
+            active, term_note = c > 0, ""
             c_lo, c_hi = max(c - zq * sc, 0.0), c + zq * sc
+            if active:
+                reasons, bound = _limit_reasons(k, c, t, share, result, z_all, s_all, considered, chosen, sol, zq)
+                if reasons:
+                    c_hi = min(c_hi, bound)
+                    term_note = "upper limit: " + "; ".join(reasons)
+                    dropped[k] = term_note
+                    limit, active, c, sc, c_lo = True, False, 0.0, math.nan, 0.0
         else:  # dropped: value 0, upper limit from the fit it was dropped from
             prev, i = before[k]
-            c, sc, rng, active, note = 0.0, math.nan, None, False, dropped[k]
+            c, sc, rng, active, term_note = 0.0, math.nan, None, False, dropped[k]
             c_lo, c_hi = 0.0, float(prev.coef[i] + zq * prev.sigma[i])
         cf = _coef_factor(k, sol.tc)
         val = math.sqrt(c / cf)
@@ -1437,7 +1733,8 @@ def _make_fit(result, unit, quantity, names, sol, dropped, before, chosen, z_all
             name=k, value=val, sigma=sig, value_si=val * factor, sigma_si=sig * factor, unit_si=unit_si,
             value_datasheet=val * to_ds, sigma_datasheet=sig * to_ds, unit_datasheet=unit_ds,
             tau_range=rng, active=bool(active), interval_si=(lo_v * factor, hi_v * factor),
-            interval_datasheet=(lo_v * to_ds, hi_v * to_ds), z=(c / sc) if sc > 0 else math.nan, note=note)
+            interval_datasheet=(lo_v * to_ds, hi_v * to_ds), z=(c / sc) if sc > 0 else math.nan, note=term_note,
+            upper_limit=limit)
     model_all = _model_from(sol, result.taus)
     residuals = (z_all - np.log(model_all)) / s_all
     weights = np.zeros(result.taus.size)
@@ -1445,8 +1742,8 @@ def _make_fit(result, unit, quantity, names, sol, dropped, before, chosen, z_all
     return NoiseFit(terms=estimates, coefficients=coef, markov_tc=sol.tc, sine_freq=sol.f, taus=t,
                     weights=weights, chi2_reduced=float(sol.chi2_reduced), rate_unit=unit, quantity=quantity,
                     tau_range=(float(t[0]), float(t[-1])), residuals=residuals, all_taus=result.taus,
-                    adev=result.adev, describes=bool(describes), dropped=dict(dropped), message=message,
-                    confidence=confidence)
+                    adev=result.adev, describes=bool(describes), dropped=dropped, message=message,
+                    confidence=confidence, note=note, left_out=tuple(left_out))
 
 
 def _coef_factor(k: str, tc: float | None) -> float:
@@ -1514,6 +1811,9 @@ class AxisNoise:
 
     ``bias_stability_10s`` / ``bias_stability_100s`` are in ``stability_unit`` (deg/h for
     a gyro, ug for an accelerometer); nan when the record is shorter than two windows.
+    ``findings`` are the record check's findings for this axis (:func:`fogbook.data.check_record`),
+    ``excluded`` the number of its samples left out and ``breaks`` the sample indices where a new
+    stretch began (gaps, steps).
     """
 
     name: str
@@ -1524,10 +1824,20 @@ class AxisNoise:
     bias_stability_10s: float
     bias_stability_100s: float
     stability_unit: str
+    findings: tuple = ()
+    excluded: int = 0
+    breaks: tuple = ()
+
+    @property
+    def trusted(self) -> bool:
+        """False when a finding of severity "error" (a unit or kind that looks wrong) concerns this axis."""
+        return not any(f.severity == "error" and f.kind in ("unit", "kind", "dead") for f in self.findings)
 
     def to_dict(self) -> dict:
         a = self.allan
-        return {"name": self.name, "quantity": self.quantity, "unit": self.unit,
+        return {"name": self.name, "quantity": self.quantity, "unit": self.unit, "trusted": self.trusted,
+                "excluded_samples": int(self.excluded), "breaks": [int(b) for b in self.breaks],
+                "findings": [f.to_dict() for f in self.findings],
                 "allan": {"tau_s": a.taus.tolist(), "adev": a.adev.tolist(), "ci_low": a.ci_low.tolist(),
                           "ci_high": a.ci_high.tolist(), "edf": a.edf.tolist(), "alpha": a.alpha.tolist(),
                           "confidence": a.confidence, "overlapping": a.overlapping},
@@ -1548,6 +1858,8 @@ class ImuNoiseReport:
     fs: float
     n_samples: int
     source: str = ""
+    check: RecordCheck | None = None
+    skipped: tuple = ()
 
     def __getitem__(self, name: str) -> AxisNoise:
         for a in self.axes:
@@ -1558,11 +1870,26 @@ class ImuNoiseReport:
     def table(self) -> str:
         lines = [f"IMU noise report{' of ' + self.source if self.source else ''}: {self.n_samples} samples at "
                  f"{self.fs:g} Hz ({self.n_samples / self.fs:.0f} s)"]
+        if self.check is not None:
+            if self.check.fs_declared is not None and abs(self.check.fs_declared / self.fs - 1.0) > 0.005:
+                lines[0] += f", analysed at the time stamps' rate (declared {self.check.fs_declared:g} Hz)"
+            record_wide = [f for f in self.check if f.channel is None]
+            lines.append("record check: " + ("nothing found" if not len(self.check) else
+                                             f"{len(self.check)} finding(s)"))
+            lines.extend("  " + f.line() for f in record_wide)
+        for name, why in self.skipped:
+            lines.append(f"\n{name}: not analysed -- {why}")
         for a in self.axes:
             f = a.fit
             lines.append(f"\n{a.name} ({a.quantity}): fit over tau {f.tau_range[0]:.3g}-{f.tau_range[1]:.3g} s, "
                          f"reduced chi2 {f.chi2_reduced:.2f}"
-                         f"{'' if f.describes else ' -- the model does NOT describe this curve'}")
+                         f"{'' if f.describes else ' -- the model does NOT describe this curve'}"
+                         + (f"; {a.excluded} samples left out" if a.excluded else "")
+                         + (f"; {len(a.breaks)} break(s)" if a.breaks else ""))
+            if not a.trusted:
+                lines.append("  ** NOT TRUSTED: the record check says the unit or kind looks wrong (below); "
+                             "these terms are wrong if it is **")
+            lines.extend("  check: " + g.line() for g in a.findings if g.channel is not None)
             lines.extend("  " + ln for ln in f.table().splitlines())
             if a.quantity == "specific force" and "N" in f.terms and f["N"].active:
                 v, lo, hi = f["N"].in_unit("ug/sqrt(Hz)")
@@ -1571,6 +1898,8 @@ class ImuNoiseReport:
                 lines.append(f"  {k} left out: {why}")
             if f.message:
                 lines.append(f"  warning: {f.message}")
+            if f.note:
+                lines.append(f"  note: {f.note}")
             lines.append(f"  bias stability (GJB 2426A, 1 sigma): 10 s {a.bias_stability_10s:.4g}, "
                          f"100 s {a.bias_stability_100s:.4g} {a.stability_unit}")
         return "\n".join(lines)
@@ -1580,6 +1909,8 @@ class ImuNoiseReport:
 
     def to_dict(self) -> dict:
         return {"source": self.source, "fs_hz": self.fs, "n_samples": self.n_samples,
+                "check": None if self.check is None else self.check.to_dict(),
+                "skipped": [{"name": n, "why": w} for n, w in self.skipped],
                 "axes": [a.to_dict() for a in self.axes]}
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -1587,62 +1918,100 @@ class ImuNoiseReport:
 
 
 def _record_columns(record):
-    """(name, data column, unit) for every axis of an IMU or CSV record."""
-    if all(hasattr(record, a) for a in ("dtheta", "dv", "dt")):
-        rates, force = record.rates, record.specific_force
-        return ([(f"gyro {ax}", rates[:, i], "rad/s") for i, ax in enumerate("xyz")]
-                + [(f"accel {ax}", force[:, i], "m/s^2") for i, ax in enumerate("xyz")]), float(record.fs)
-    if hasattr(record, "rates") and hasattr(record, "fs"):
-        unit = getattr(record, "unit", None)
-        if unit is None:
-            raise ValueError("the record carries no unit: read it with a unit (e.g. read_imu_csv(..., unit='deg/h'))")
-        data = np.asarray(record.rates)
-        data = data[:, None] if data.ndim == 1 else data
-        names = tuple(getattr(record, "names", ())) or tuple(f"col{i}" for i in range(data.shape[1]))
-        return [(names[i], data[:, i], unit) for i in range(data.shape[1])], float(record.fs)
-    raise TypeError(f"record must be an IMU record (dtheta, dv, dt) or a rate record (rates, fs, unit), "
-                    f"got {type(record).__name__}")
+    """(name, data column, unit) for every axis of an IMU or CSV record (a time column is not an axis)."""
+    chans, getters, fs, _t = record_channels(record)
+    return [(c.name, g(), c.unit) for c, g in zip(chans, getters)], fs
 
 
 def analyse_axis(name: str, data, fs: float, unit: str, *, overlapping: bool = True, taus="octave",
                  terms: Sequence[str] = ("Q", "N", "B", "K", "R"), confidence: float = 0.683,
-                 overwrite: bool = False) -> AxisNoise:
+                 overwrite: bool = False, valid=None, breaks: Sequence[int] = (), findings=None) -> AxisNoise:
     """Allan curve, noise fit and GJB bias stabilities of one axis (see :func:`imu_noise_report`).
 
     Fit warnings are kept in the fit's ``message``, not emitted. With ``overwrite`` the
-    (float64, 1-D) ``data`` is used as the working array and destroyed.
+    (float64, 1-D) ``data`` is used as the working array and destroyed (not with ``valid`` or
+    ``breaks``). ``valid`` (bool per sample), ``breaks`` (sample indices where a new stretch begins)
+    and ``findings`` come from :func:`fogbook.data.check_record`: the Allan sums and the bias
+    stabilities leave the invalid samples out and never straddle a break, and the fit's messages
+    name the findings.
     """
     quantity = quantity_of_unit(unit)
     n = np.shape(data)[0]
     stab_unit = _STABILITY_UNIT[quantity]
     to_ds = UNITS[unit] / UNITS[stab_unit]
-    stab = [bias_stability(data, fs, w) * to_ds if n / fs >= 2 * w else math.nan for w in (10.0, 100.0)]
-    res = allan_deviation(data, fs, taus, overlapping, unit=unit, confidence=confidence, overwrite=overwrite)
+    masked = valid is not None or len(breaks)
+    n_used = n if valid is None else int(np.count_nonzero(valid))
+    stab = []
+    for w in (10.0, 100.0):
+        try:
+            stab.append(bias_stability(data, fs, w, valid=valid, breaks=breaks) * to_ds
+                        if n_used / fs >= 2 * w else math.nan)
+        except ValueError:
+            stab.append(math.nan)
+    res = allan_deviation(data, fs, taus, overlapping, unit=unit, confidence=confidence,
+                          overwrite=overwrite and not masked, valid=valid, breaks=tuple(breaks))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", FitWarning)
-        fit = fit_noise_terms(res, terms)
+        fit = fit_noise_terms(res, terms, findings=None if findings is None else tuple(findings))
     return AxisNoise(name=name, quantity=quantity, unit=unit, allan=res, fit=fit, bias_stability_10s=stab[0],
-                     bias_stability_100s=stab[1], stability_unit=stab_unit)
+                     bias_stability_100s=stab[1], stability_unit=stab_unit,
+                     findings=() if findings is None else tuple(findings), excluded=n - n_used,
+                     breaks=tuple(int(b) for b in breaks))
+
+
+def _strict_refusal(check: RecordCheck) -> None:
+    """Raise RecordError listing the check's warnings and errors (``strict=True``)."""
+    problems = check.problems
+    if problems:
+        raise RecordError("the record check found problems (strict=True refuses to analyse the record):\n"
+                          + "\n".join("  " + f.line() for f in problems))
 
 
 def imu_noise_report(record, *, overlapping: bool = True, taus="octave",
                      terms: Sequence[str] = ("Q", "N", "B", "K", "R"), confidence: float = 0.683,
-                     source: str = "") -> ImuNoiseReport:
+                     source: str = "", check: bool = True, strict: bool = False, ranges=None) -> ImuNoiseReport:
     """Noise report of every axis of an IMU record (Book §1.2): gyros and accelerometers.
 
     ``record`` is an IMU record with increments (``fogbook.data.ImuRecord``,
     ``fogbook.sim.ImuData``: gyros in rad/s, accelerometers in m/s^2) or a rate record
-    with ``rates`` (n, k), ``fs`` and ``unit`` (``fogbook.data.read_imu_csv``). Per axis:
-    the Allan deviation with chi-square intervals at ``confidence``, the fitted noise terms
-    with intervals (:func:`fit_noise_terms`, terms and tau range chosen from the data),
-    and the GJB 2426A bias stability at 10 s and 100 s. A :class:`FitWarning` names the
-    axes whose curve the model does not describe over the whole tau range.
+    with ``rates`` (n, k), ``fs`` and ``unit`` (``fogbook.data.read_imu_csv``). The record is
+    checked first (:func:`fogbook.data.check_record`: time stamps, gaps, saturation, knocks, spikes,
+    steps, dead channels, the plausibility of each unit; ``ranges`` the output ranges): the analysis
+    runs at the time stamps' sampling rate, leaves out what the check excluded (knocks, saturated
+    runs, spikes, the scattered outliers of a contaminated record), never lets a cluster pair straddle
+    a gap or a step, and skips dead channels; every finding is in the report with what was done about
+    it. ``strict=True`` refuses (:class:`RecordError`) a record with any warning or error instead;
+    ``check=False`` analyses the record as it is. Per axis: the Allan deviation with chi-square
+    intervals at ``confidence``, the fitted noise terms with intervals (:func:`fit_noise_terms`, terms
+    and tau range chosen from the data), and the GJB 2426A bias stability at 10 s and 100 s. A
+    :class:`FitWarning` names the axes whose curve the model does not describe over the whole tau
+    range (a filter roll-off at short tau is only a note).
     """
-    columns, fs = _record_columns(record)
-    axes = tuple(analyse_axis(name, col, fs, unit, overlapping=overlapping, taus=taus, terms=terms,
-                              confidence=confidence) for name, col, unit in columns)
+    chans, getters, fs, t = record_channels(record)
+    if not chans:
+        raise ValueError("record has no gyro or accelerometer column to analyse")
+    rc = None
+    if check:
+        fs_decl = declared_fs(record, fs, t)
+        rc = check_columns(chans, lambda i: getters[i](), int(np.shape(getters[0]())[0]), fs_decl, t=t,
+                           ranges=ranges)
+        if strict:
+            _strict_refusal(rc)
+        fs = rc.fs
+    axes, skipped = [], []
+    for c, get in zip(chans, getters):
+        if rc is not None and c.name in rc.skip:
+            skipped.append((c.name, "; ".join(f.message for f in rc.for_channel(c.name) if f.kind == "dead")))
+            continue
+        kw = {} if rc is None else dict(valid=rc.valid(c.name), breaks=rc.breaks_for(c.name),
+                                        findings=rc.for_channel(c.name))
+        axes.append(analyse_axis(c.name, get(), fs, c.unit, overlapping=overlapping, taus=taus, terms=terms,
+                                 confidence=confidence, **kw))
+    if not axes:
+        raise ValueError("no channel of the record can be analysed: " + "; ".join(f"{n}: {w}" for n, w in skipped))
     partial = [a.name for a in axes if a.fit.message]
     if partial:
         warnings.warn(f"the noise model describes only part of the Allan curve (or none) for: {', '.join(partial)};"
                       " see each axis's fit message", FitWarning, stacklevel=2)
-    return ImuNoiseReport(axes=axes, fs=fs, n_samples=int(columns[0][1].shape[0]), source=source)
+    return ImuNoiseReport(axes=tuple(axes), fs=fs, n_samples=int(np.shape(getters[0]())[0]), source=source,
+                          check=rc, skipped=tuple(skipped))

@@ -36,6 +36,10 @@ E[w w'] = N^2 I delta, the covariance is P(t) = int_0^t e^{F u} N^2 G G' e^{F' u
   F = V diag(lambda) V^-1 and M = V^-1 G G' V^-H,
   P(t) = N^2 V [M_ij (e^{(lambda_i + conj lambda_j) t} - 1) / (lambda_i + conj lambda_j)] V^H;
   the modes are the Schuler frequency split by the Foucault rate W sinL, and the Earth rate.
+  At short times (omega_s t < ``SERIES_PHASE`` = 0.5, about 400 s) the t^5 position and t^3 velocity
+  variances are tiny differences of O(t) modal terms, so there the Taylor series of the same integral,
+  P(t) = sum_n t^(n+1)/(n+1)! C_n, C_0 = G G', C_n = F C_(n-1) + C_(n-1) F', is summed instead: its leading
+  terms are the short-time power laws and nothing cancels (the two forms agree to 1e-13 at the switch).
 * ``model="schuler"``: W = 0, the two level channels decouple into Schuler oscillators
   (omega_M = sqrt(g/R_M) north channel, omega_N = sqrt(g/R_N) east channel) driven by white
   noise; per level axis, with omega the channel's Schuler rate,
@@ -45,7 +49,8 @@ E[w w'] = N^2 I delta, the covariance is P(t) = int_0^t e^{F u} N^2 G G' e^{F' u
       sigma_p^2   = N^2 (g/omega^2)^2 (3t/2 - 2 sin(omega t)/omega + sin(2 omega t)/(4 omega))
       sigma_psi^2 = N^2 t + tan^2 L sigma_pE^2 / R_N^2
 
-  (psi = phi_U, the heading error). None of them is bounded: the undamped Schuler loop only
+  (psi = phi_U, the heading error; below omega t = 0.5 the velocity and position forms, which cancel
+  there, are summed as their Taylor series in omega t). None of them is bounded: the undamped Schuler loop only
   turns the t^{3/2}, t^{5/2} growth of velocity and position into t^{1/2} growth, it does not
   stop it (an undamped oscillator driven by white noise gains energy linearly in time).
 * ``model="short"``: the first terms for t << 84 min: sigma_phi = N sqrt(t),
@@ -66,6 +71,7 @@ from . import earth
 from .allan import allan_deviation
 from .earth import check_enu_latitude
 from .units import DEG_PER_SQRT_H, from_si
+from ._random import check_seeds
 from ._random import rng as as_rng
 from .validate import as_array, check_choice, check_in_range, check_int, check_positive
 
@@ -398,19 +404,64 @@ def _phi1(z: np.ndarray) -> np.ndarray:
     return np.where(small, 1.0 + z / 2.0 + z * z / 6.0, np.expm1(zs) / zs)
 
 
-def _modal_variances(latitude: float, t: np.ndarray) -> np.ndarray:
-    """Diagonal of H P(t) H' per unit N^2 by the modal closed form; (n, 7)."""
+#: below this Schuler phase omega_s t the default "earth" model sums the Taylor series of P(t) instead of the
+#: modal form, whose position (t^5) and velocity (t^3) terms are small differences of O(t) modal terms
+#: (relative round-off about 20 eps / (omega_s t)^4, 1e-3 at 1 s); at 0.5 both agree to about 1e-13
+SERIES_PHASE = 0.5
+_SERIES_TERMS = 40      # (0.5)^40 / 40! ~ 1e-60: far below round-off at the switch
+
+
+def _scaled_system(latitude: float):
+    """F, G, H of :func:`static_error_matrices` with velocities scaled by 1/sqrt(g R) (O(1) states)."""
     F, G, H = static_error_matrices(latitude)
     R_M, R_N = (float(r) for r in earth.radii(latitude))
     g = float(earth.normal_gravity(latitude, 0.0))
-    scale = np.array([1.0, 1, 1, 1 / np.sqrt(g * R_N), 1 / np.sqrt(g * R_M), 1, 1])   # O(1) states
-    Fs = scale[:, None] * F / scale[None, :]
+    scale = np.array([1.0, 1, 1, 1 / np.sqrt(g * R_N), 1 / np.sqrt(g * R_M), 1, 1])
+    return scale[:, None] * F / scale[None, :], scale[:, None] * G, H / scale[None, :], np.sqrt(g / min(R_M, R_N))
+
+
+def _series_variances(latitude: float, t: np.ndarray) -> np.ndarray:
+    """Diagonal of H P(t) H' per unit N^2 by the Taylor series of P(t) = int_0^t e^{Fu} G G' e^{F'u} du; (n, 7).
+
+    P(t) = sum_n t^{n+1} / (n+1)! C_n with C_0 = G G', C_n = F C_{n-1} + C_{n-1} F' (the derivatives of P at 0).
+    Velocity entries start at C_2 (t^3) and position entries at C_4 (t^5) exactly, so the leading terms are
+    the short-time power laws and no term cancels while omega_s t < 1: accurate to round-off for small t.
+    """
+    Fs, Gs, Hs, _ = _scaled_system(latitude)
+    c = Gs @ Gs.T
+    coef = np.empty((_SERIES_TERMS, 7))
+    for n in range(_SERIES_TERMS):
+        coef[n] = np.einsum("ij,jk,ik->i", Hs, c, Hs)
+        c = Fs @ c + c @ Fs.T
+    # t^{n+1} / (n+1)! as a running product (no overflow), (len(t), terms)
+    powers = np.cumprod(t[:, None] / np.arange(1, _SERIES_TERMS + 1)[None, :], axis=1)
+    return np.maximum(powers @ coef, 0.0)
+
+
+def _modal_variances(latitude: float, t: np.ndarray) -> np.ndarray:
+    """Diagonal of H P(t) H' per unit N^2 by the modal closed form; (n, 7).
+
+    Times with omega_s t < ``SERIES_PHASE`` are taken from the Taylor series (:func:`_series_variances`),
+    where the modal form loses the t^5 position and t^3 velocity terms to cancellation.
+    """
+    Fs, Gs, Hs, w_s = _scaled_system(latitude)
+    short = w_s * t < SERIES_PHASE
+    out = np.empty((t.size, 7))
+    if np.any(short):
+        out[short] = _series_variances(latitude, t[short])
+    if np.all(short):
+        return out
+    out[~short] = _modal_closed_form(Fs, Gs, Hs, t[~short])
+    return out
+
+
+def _modal_closed_form(Fs: np.ndarray, Gs: np.ndarray, Hs: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """The modal closed form on the scaled system (module docstring)."""
     lam, V = np.linalg.eig(Fs)
     Vinv = np.linalg.inv(V)
-    B = Vinv @ (scale[:, None] * G)
+    B = Vinv @ Gs
     M = B @ B.conj().T
     z = lam[:, None] + lam.conj()[None, :]
-    Hs = H / scale[None, :]
     HV = Hs @ V                                         # (7, 7) outputs by modes
     Pm = M[None] * (t[:, None, None] * _phi1(z[None] * t[:, None, None]))     # (n, 7, 7) modal covariances
     out = np.real(np.einsum("im,kmn,in->ki", HV, Pm, HV.conj(), optimize=True))
@@ -427,8 +478,29 @@ def _schuler_variances(latitude: float, t: np.ndarray) -> np.ndarray:
         out[:, col_phi] = t / 2 + s2 / (4 * w)
         out[:, col_v] = (g / w) ** 2 * (t / 2 - s2 / (4 * w))
         out[:, col_p] = R**2 * (1.5 * t - 2 * s1 / w + s2 / (4 * w))
+        short = w * t < SERIES_PHASE        # the velocity and position forms cancel there: their Taylor series
+        if np.any(short):
+            v_series, p_series = _schuler_series(w * t[short])
+            out[short, col_v] = (g / w) ** 2 / w * v_series
+            out[short, col_p] = R**2 / w * p_series
     out[:, 2] = t + np.tan(latitude) ** 2 * out[:, 5] / R_N**2
     return np.maximum(out, 0.0)
+
+
+def _schuler_series(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Taylor series of x/2 - sin(2x)/4 and 3x/2 - 2 sin x + sin(2x)/4 (x = omega t < 1), term by term.
+
+    x/2 - sin(2x)/4 = sum_{k>=1} (-1)^(k+1) (2x)^(2k+1) / (4 (2k+1)!)            (leading x^3/3);
+    3x/2 - 2 sin x + sin(2x)/4 = sum_{k>=2} (-1)^k (2^(2k-1) - 2) x^(2k+1) / (2k+1)!   (leading x^5/20).
+    """
+    v = np.zeros(x.shape)
+    p = np.zeros(x.shape)
+    for k in range(1, 16):                  # x < 0.5: the 16th term is below 1e-40 of the first
+        fact = float(np.prod(np.arange(1, 2 * k + 2, dtype=float)))
+        v += (-1) ** (k + 1) * (2 * x) ** (2 * k + 1) / (4 * fact)
+        if k >= 2:
+            p += (-1) ** k * (2.0 ** (2 * k - 1) - 2.0) * x ** (2 * k + 1) / fact
+    return v, p
 
 
 def _short_variances(latitude: float, t: np.ndarray) -> np.ndarray:
@@ -548,12 +620,16 @@ def los_jitter(arw: float, track_bandwidth_hz: float, rate_bandwidth_hz: float) 
 
 
 def simulate_los(arw: float, track_bandwidth_hz: float, rate_bandwidth_hz: float, duration: float, fs: float,
-                 rng=None) -> tuple[np.ndarray, np.ndarray]:
+                 rng=None, *, seeds=None) -> tuple[np.ndarray, np.ndarray]:
     """Time-domain LOS angle (rad) for white gyro rate noise through the loop of :func:`los_jitter`.
 
     The loop is discretised exactly for piecewise-constant input (zero-order hold) with python-control;
     the gyro output is the interval mean of white noise, variance N^2 fs per sample. Returns (t, theta).
+    With ``seeds`` (one seed per run, e.g. :func:`fogbook.book.claims.seed_set`) ``rng`` is not used and
+    theta has one row per seed, run k driven by noise drawn from ``seeds[k]`` alone.
     """
+    from scipy.signal import lfilter  # lazy: scipy.signal costs ~0.3 s
+
     arw = _check_arw(arw)
     duration = check_positive(duration, "duration")
     fs = check_positive(fs, "fs")
@@ -561,6 +637,12 @@ def simulate_los(arw: float, track_bandwidth_hz: float, rate_bandwidth_hz: float
     ct, sys, _ = _los_system(track_bandwidth_hz, rate_bandwidth_hz)
     dsys = ct.sample_system(sys, 1.0 / fs, method="zoh", name="gyro_noise_to_los_d")
     t = np.arange(n) / fs
-    u = as_rng(rng).standard_normal(n) * arw * np.sqrt(fs)
-    resp = ct.forced_response(dsys, timepts=t, inputs=u)
-    return resp.time, np.squeeze(resp.outputs)
+    if seeds is None:
+        u = as_rng(rng).standard_normal(n) * arw * np.sqrt(fs)
+    else:
+        u = np.stack([as_rng(s).standard_normal(n) for s in check_seeds(seeds)]) * arw * np.sqrt(fs)
+    # the discrete transfer function num(z)/den(z) (zero initial state), as python-control's forced_response
+    # computes it, filtered along time: lfilter wants both polynomials in powers of z^-1 of the same length
+    num, den = np.atleast_1d(np.squeeze(dsys.num[0][0])), np.atleast_1d(np.squeeze(dsys.den[0][0]))
+    num = np.concatenate([np.zeros(den.size - num.size), num])
+    return t, lfilter(num, den, u, axis=-1)

@@ -8,7 +8,13 @@ converted to SI through :mod:`fogbook.units` when its ``unit`` is given (the rec
 carries its SI unit). Long records (24-72 h at 1-2 kHz) are read one column at a time:
 :func:`open_npy`, :func:`open_raw` and :func:`text_to_columns` (text streamed once into a raw
 file) give a :class:`ColumnFile` whose :meth:`ColumnFile.column` holds one axis in memory.
-Every reader's error for a malformed file names the line.
+Every reader's error for a malformed file names the line (with a hint when the line looks like another
+separator, a decimal comma or a text column). A time column (t, t_s, time, timestamp, Time (ms) ..., or a
+regularly increasing first column) is read into the record's ``t``, never taken for a sensor axis; gyro and
+accelerometer columns carry their own units (``units={"gyro": "deg/s", "accel": "g"}`` or per column, in
+the spellings of :data:`fogbook.units.UNIT_ALIASES`). :func:`check_record` (from :mod:`fogbook.recordcheck`)
+checks a record before its noise analysis: time stamps, gaps, saturation, knocks, spikes, steps, dead
+channels and the plausibility of each unit.
 
 PSINS text format: lines starting with ``%`` are comments; then three header lines
 
@@ -23,17 +29,23 @@ dv = counts * af * 1e-6 * g (the "ug" is of the g given in line 2).
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import numpy as np
 
+from . import _textread
+from .recordcheck import Channel, Finding, RecordCheck, RecordError, check_columns, check_record
 from .records import IncrementSeries, RateSeries
-from .units import UNITS, to_si
+from .units import UNITS, canonical_unit, to_si
 from .validate import check_choice, check_int, check_positive
 
 __all__ = ["ImuRecord", "CsvRecord", "find_psins_file", "read_psins_imu", "read_imu_csv", "si_unit_of",
-           "ColumnFile", "open_npy", "open_raw", "text_to_columns", "sniff_format"]
+           "ColumnFile", "open_npy", "open_raw", "text_to_columns", "sniff_format", "check_record",
+           "check_columns", "Finding", "RecordCheck", "RecordError", "Channel", "time_column", "column_kind",
+           "resolve_units", "table_header", "time_scale"]
 
 #: rate units by quantity, and the SI unit each converts to
 _SI_OF = {"rad/s": "rad/s", "deg/s": "rad/s", "deg/h": "rad/s", "m/s^2": "m/s^2", "g": "m/s^2", "mg": "m/s^2",
@@ -72,13 +84,23 @@ class CsvRecord(RateSeries):
 
     ``rates`` (n, k); ``fs`` (Hz); ``names`` of the columns; ``unit`` the SI unit of
     ``rates`` ("rad/s" for gyro columns, "m/s^2" for accelerometer columns), or None when
-    the file was read with a bare ``scale`` and no unit.
+    the file was read with a bare ``scale`` and no unit, or its columns have different units.
+    ``t`` the time column in seconds (None when the file has none), ``time_name`` its name;
+    per column, ``units`` the SI unit, ``kinds`` "gyro", "accel", "time" (a time column asked for
+    by name stays a column, unconverted) or None, ``declared_units`` the unit the file was read
+    in; ``fs_declared`` the sampling rate the caller gave (None when ``fs`` came from ``t``).
     """
 
     rates: np.ndarray
     fs: float
     names: tuple[str, ...]
     unit: str | None = None
+    t: np.ndarray | None = None
+    units: tuple = ()
+    kinds: tuple = ()
+    declared_units: tuple = ()
+    time_name: str | None = None
+    fs_declared: float | None = None
 
 
 #: the repository's data folder (shipped records; see data/README.md)
@@ -197,19 +219,70 @@ def _split(line: str, delimiter: str | None) -> list[str]:
     return [c.strip() for c in (line.split(delimiter) if delimiter else line.split())]
 
 
-def _header(first: str, delimiter: str | None) -> tuple[tuple[str, ...], int]:
-    """Column names and the number of header rows (0 or 1) from the first line."""
-    cells = _split(first, delimiter)
+def _number(cell: str, decimal: str = ".") -> bool:
     try:
-        [float(c) for c in cells]
-        return tuple(f"col{k}" for k in range(len(cells))), 0
+        float(cell.replace(decimal, ".") if decimal != "." else cell)
+        return True
     except ValueError:
-        return tuple(cells), 1
+        return False
 
 
-def _parse_rows(lines: list[str], linenos: list[int], n_cols: int, delimiter: str | None, name: str) -> np.ndarray:
-    """Rows of ``n_cols`` numbers; a malformed line raises ValueError naming its line number."""
+def _header(first: str, delimiter: str | None, second: str | None = None,
+            decimal: str = ".") -> tuple[tuple[str, ...], int]:
+    """Column names and the number of header rows (0 or 1) from the first line.
+
+    A first line with a cell that is not a number is a header, unless every such cell sits in a column
+    that is text in the second line too (a data row with a text column, such as ISO times)."""
+    cells = _split(first, delimiter)
+    text = [k for k, c in enumerate(cells) if not _number(c, decimal)]
+    if not text:
+        return tuple(f"col{k}" for k in range(len(cells))), 0
+    if second is not None:
+        nxt = _split(second, delimiter)
+        if len(nxt) == len(cells) and all(not (_number(nxt[k], decimal) or _number(nxt[k], ",")) for k in text):
+            return tuple(f"col{k}" for k in range(len(cells))), 0
+    return tuple(cells), 1
+
+
+def _guess_delimiter(line: str, decimal: str) -> str | None:
+    """The separator of a data line: tab, ';', ',' (unless it is the decimal mark), else whitespace."""
+    for d in ("\t", ";", ","):
+        if d in line and d != decimal:
+            return d
+    return None
+
+
+def _hint(line: str, delimiter: str | None, decimal: str, names, idx) -> str:
+    """Why a line may not parse: the separator or decimal mark it seems to use, or a text column."""
+    hints = []
+    stripped = line.strip()
+    if delimiter is not None and delimiter not in stripped and len(stripped.split()) > 1:
+        hints.append(f"the line has no {delimiter!r} but is whitespace-separated: read it with delimiter=None "
+                     "(or 'auto'; --delimiter ' ' in fogbook analyse)")
+    if ";" in stripped and delimiter != ";":
+        hints.append("it has ';' separators: delimiter=';'")
+    if re.search(r"\d,\d", stripped) and decimal != "," and delimiter != ",":
+        hints.append("it has decimal commas: decimal=',' (--decimal ,)")
+    if delimiter == "," and ";" in stripped and "," in stripped:
+        hints.append("';'-separated with decimal commas? delimiter=';', decimal=','")
+    cells = _split(line, delimiter)
+    if not hints and len(cells) == len(names):
+        bad = [names[k] for k in idx if k < len(cells) and not _number(cells[k], decimal)]
+        if bad:
+            hints.append(f"column(s) {', '.join(repr(b) for b in bad)} hold text ({cells[names.index(bad[0])]!r}): "
+                         "leave them out with columns=[...] (--columns)")
+    return ("; hint: " + "; ".join(hints)) if hints else ""
+
+
+def _parse_rows(lines: list[str], linenos: list[int], n_cols: int, delimiter: str | None, name: str,
+                idx: Sequence[int] | None = None, decimal: str = ".", names: Sequence[str] = ()) -> np.ndarray:
+    """Rows of ``n_cols`` cells, columns ``idx`` (default all) as numbers; a malformed line raises
+    ValueError naming its line number (with a hint at the separator, decimal mark or a text column)."""
+    idx = list(range(n_cols)) if idx is None else list(idx)
+    names = tuple(names) or tuple(f"col{k}" for k in range(n_cols))
     text = " ".join(lines) if delimiter is None else delimiter.join(ln.rstrip("\r\n") for ln in lines)
+    if decimal != ".":
+        text = text.replace(decimal, ".")
     tokens = text.split(delimiter) if delimiter else text.split()
     try:
         values = np.array(tokens, dtype=float)
@@ -217,20 +290,24 @@ def _parse_rows(lines: list[str], linenos: list[int], n_cols: int, delimiter: st
         values = None
     if values is not None and values.size == n_cols * len(lines) and all(
             len(_split(ln, delimiter)) == n_cols for ln in lines[:1] + lines[-1:]):
-        data = values.reshape(len(lines), n_cols)
+        data = values.reshape(len(lines), n_cols)[:, idx]
         if np.all(np.isfinite(data)):
             return data
+    rows = []
     for lineno, ln in zip(linenos, lines):
         cells = _split(ln, delimiter)
         if len(cells) != n_cols:
-            raise ValueError(f"{name} line {lineno}: expected {n_cols} columns, got {len(cells)}")
+            raise ValueError(f"{name} line {lineno}: expected {n_cols} columns, got {len(cells)}"
+                             + _hint(ln, delimiter, decimal, names, idx))
         try:
-            row = [float(c) for c in cells]
+            row = [float(cells[k].replace(decimal, ".") if decimal != "." else cells[k]) for k in idx]
         except ValueError:
-            raise ValueError(f"{name} line {lineno}: not a number in {ln.strip()!r}") from None
+            raise ValueError(f"{name} line {lineno}: not a number in {ln.strip()!r}"
+                             + _hint(ln, delimiter, decimal, names, idx)) from None
         if not all(np.isfinite(row)):
             raise ValueError(f"{name} line {lineno}: NaN or inf value")
-    raise ValueError(f"{name}: inconsistent columns")  # unreachable when the checks above agree
+        rows.append(row)
+    return np.array(rows, dtype=float).reshape(len(rows), len(idx))
 
 
 def _select(names: tuple[str, ...], columns) -> list[int]:
@@ -250,20 +327,33 @@ def _select(names: tuple[str, ...], columns) -> list[int]:
     return idx
 
 
-def _iter_blocks(path: Path, delimiter: str | None, block: int):
-    """The column names, then (line numbers, lines) blocks of data lines (blank and # lines skipped)."""
+def _iter_blocks(path: Path, delimiter: str | None, block: int, decimal: str = "."):
+    """The column names and the separator, then (line numbers, lines) blocks of data lines (blank and #
+    lines skipped). ``delimiter="auto"`` takes the separator from the first data line (tab, ';', ',',
+    else whitespace)."""
+    if decimal not in (".", ","):
+        raise ValueError(f"decimal must be '.' or ',', got {decimal!r}")
+    if delimiter is not None and delimiter != "auto" and delimiter == decimal:
+        raise ValueError(f"delimiter and decimal are both {decimal!r}: a decimal comma needs another separator, "
+                         "e.g. delimiter=';'")
     with path.open("r", encoding="utf-8", errors="strict") as fh:
-        lineno, first = 0, None
+        lineno, head = 0, []
         for raw in fh:
             lineno += 1
             if raw.strip() and not raw.lstrip().startswith("#"):
-                first = raw
-                break
-        if first is None:
+                head.append((lineno, raw))
+                if len(head) == 2:
+                    break
+        if not head:
             raise ValueError(f"{path.name}: no data lines")
-        names, skip = _header(first, delimiter)
-        yield names
-        lines, linenos = ([], []) if skip else ([first], [lineno])
+        first = head[0][1]
+        second = head[1][1] if len(head) > 1 else None
+        if delimiter == "auto":
+            delimiter = _guess_delimiter(second if second is not None else first, decimal)
+        names, skip = _header(first, delimiter, second, decimal)
+        pending = head[skip:]
+        yield names, delimiter, (pending[0][1] if pending else "")
+        lines, linenos = [ln for _, ln in pending], [k for k, _ in pending]
         for raw in fh:
             lineno += 1
             if not raw.strip() or raw.lstrip().startswith("#"):
@@ -277,43 +367,237 @@ def _iter_blocks(path: Path, delimiter: str | None, block: int):
             yield linenos, lines
 
 
-def read_imu_csv(path: str | os.PathLike, fs: float, kind: str = "rate", *, unit: str | None = None,
-                 scale: float = 1.0, columns=None, delimiter: str | None = ",") -> CsvRecord:
-    """Read a CSV (or whitespace-separated, ``delimiter=None``) file of sensor samples, one row per sample.
+_TIME_NAME = re.compile(r"^(t|time|times|timestamp|timestamps|tow|gps_?time|sec|secs|seconds|elapsed)"
+                        r"(?:[_\s-]?(s|sec|ms|us|ns))?$")
+_TIME_SCALE = {None: 1.0, "s": 1.0, "sec": 1.0, "ms": 1e-3, "us": 1e-6, "ns": 1e-9}
+_GYRO_NAME = re.compile(r"(gyr|omega|angvel|ang_vel|dtheta|^w[_\s]?[xyz123]$|^g[_\s]?[xyz123]$|rate_?[xyz]$)")
+_ACCEL_NAME = re.compile(r"(acc|specific|^a[_\s]?[xyz123]$|^f[_\s]?[xyz123]$|^dv[_\s]?[xyz123]?$)")
+
+
+def _bare(name: str) -> str:
+    """A column name lower-cased, without a unit in brackets ("Time (s)" -> "time"; "t[ms]" -> "t_ms")."""
+    low = name.strip().lower()
+    m = re.match(r"^(.*?)\s*[\(\[]\s*([a-zµ]+)\s*[\)\]]\s*$", low)
+    if m:
+        unit = m.group(2).replace("µ", "u")
+        return f"{m.group(1)}_{unit}" if unit in _TIME_SCALE else m.group(1)
+    return low
+
+
+def column_kind(name: str) -> str | None:
+    """"time", "gyro" or "accel" when a column's name says so (t_s, Time (s), gyro_x, wx, acc_y, ax ...), else None."""
+    bare = _bare(name)
+    if _TIME_NAME.match(bare):
+        return "time"
+    if _ACCEL_NAME.search(bare):
+        return "accel"
+    if _GYRO_NAME.search(bare):
+        return "gyro"
+    return None
+
+
+def time_scale(name: str) -> float:
+    """Seconds per unit of a time column, from its name: 1e-3 for "t_ms" or "Time (ms)", else 1."""
+    return _time_scale(name)
+
+
+def _time_scale(name: str) -> float:
+    m = _TIME_NAME.match(_bare(name))
+    return _TIME_SCALE.get(m.group(2) if m else None, 1.0)
+
+
+def _looks_like_time(values: np.ndarray) -> bool:
+    """Increasing at >= 99 % of the steps with regular steps (robust spread < 10 %): a time column."""
+    if values.size < 10:
+        return False
+    d = np.diff(values)
+    if np.mean(d > 0) < 0.99:
+        return False
+    med = float(np.median(d))
+    return med > 0 and 1.4826 * float(np.median(np.abs(d - med))) < 0.1 * med
+
+
+def time_column(names: Sequence[str], time="auto", first_values: np.ndarray | None = None) -> int | None:
+    """Index of the time column: ``time`` a name or index; "auto" the first column named like a time
+    (t, t_s, time, timestamp, Time (ms) ...), else column 0 when ``first_values`` increase regularly and its
+    name is not a sensor's; None for none (``time=None``)."""
+    if time is None:
+        return None
+    if time != "auto":
+        return _select(tuple(names), [time])[0]
+    for k, nm in enumerate(names):
+        if column_kind(nm) == "time":
+            return k
+    if first_values is not None and column_kind(names[0]) is None and _looks_like_time(first_values):
+        return 0
+    return None
+
+
+def resolve_units(names: Sequence[str], data_idx: Sequence[int], unit=None, units=None) -> list[str | None]:
+    """The declared unit (fogbook.units spelling) of each data column ``data_idx`` of a table.
+
+    ``unit`` one unit for every data column; ``units`` a mapping of column name or kind ("gyro", "accel")
+    to a unit, or a sequence of one unit per data column; per-name entries win over per-kind ones, and
+    both over ``unit``. Spellings such as "dps", "deg/sec", "°/s", "mg" are accepted. A gyro unit on a
+    column named like an accelerometer (or the reverse) is a ``ValueError`` naming the columns.
+    """
+    names = tuple(names)
+    data_idx = list(data_idx)
+    per: list[str | None] = [None if unit is None else canonical_unit(unit, "unit")] * len(data_idx)
+    if units is not None:
+        if isinstance(units, str):
+            units = {"*": units}
+        if isinstance(units, Mapping):
+            keys = dict(units)
+            for key in keys:
+                if key not in ("gyro", "accel", "*") and key not in names:
+                    raise ValueError(f"units: {key!r} is neither a column of the file {list(names)} nor a kind "
+                                     "('gyro', 'accel')")
+            for j, k in enumerate(data_idx):
+                nm = names[k]
+                kind = column_kind(nm)
+                if nm in keys:
+                    per[j] = canonical_unit(keys[nm], f"units[{nm!r}]")
+                elif kind in ("gyro", "accel") and kind in keys:
+                    per[j] = canonical_unit(keys[kind], f"units[{kind!r}]")
+                elif "*" in keys:
+                    per[j] = canonical_unit(keys["*"], "units")
+                elif ("gyro" in keys or "accel" in keys) and per[j] is None:
+                    raise ValueError(f"units: column {nm!r} is neither a gyro nor an accelerometer by its name; "
+                                     f"give its unit by name, e.g. units={{{nm!r}: 'deg/s'}} "
+                                     f"(--units {nm}=deg/s)")
+        else:
+            seq = [u for u in units]
+            if len(seq) == 1:
+                seq = seq * len(data_idx)
+            if len(seq) != len(data_idx):
+                raise ValueError(f"units gives {len(seq)} units for {len(data_idx)} columns (the data columns: "
+                                 f"{', '.join(names[k] for k in data_idx)})")
+            per = [canonical_unit(u, "units") for u in seq]
+    wrong = {}
+    for j, k in enumerate(data_idx):
+        if per[j] is None:
+            continue
+        si = si_unit_of(per[j])
+        kind = column_kind(names[k])
+        if (kind == "accel" and si == "rad/s") or (kind == "gyro" and si == "m/s^2"):
+            wrong.setdefault((per[j], kind), []).append(names[k])
+    if wrong:
+        (u, kind), cols = next(iter(wrong.items()))
+        what = "a rate-of-turn" if si_unit_of(u) == "rad/s" else "a specific-force"
+        raise ValueError(f"units: {u!r} is {what} unit, but column(s) {', '.join(cols)} are "
+                         f"{'accelerometers' if kind == 'accel' else 'gyros'} by their names: give each kind its "
+                         "unit, e.g. units={'gyro': 'deg/s', 'accel': 'g'} (--units gyro=deg/s,accel=g)")
+    return per
+
+
+def table_header(path: str | os.PathLike, delimiter: str | None = "auto",
+                 decimal: str = ".") -> tuple[tuple[str, ...], str | None, list[str]]:
+    """(column names, separator, cells of the first data row) of a text table, as :func:`read_imu_csv` sees it."""
+    blocks = _iter_blocks(Path(path), delimiter, 1, decimal)
+    names, delim, first = next(blocks)
+    blocks.close()
+    return names, delim, _split(first, delim) if first else []
+
+
+def read_imu_csv(path: str | os.PathLike, fs: float | None = None, kind: str = "rate", *, unit: str | None = None,
+                 scale: float = 1.0, columns=None, delimiter: str | None = "auto", decimal: str = ".",
+                 units=None, time="auto") -> CsvRecord:
+    """Read a CSV (or ';'-, tab- or whitespace-separated) file of sensor samples, one row per sample.
 
     Parameters
     ----------
     path : file with an optional single header row of column names; blank lines and lines
         starting with ``#`` are skipped.
-    fs : sampling rate in Hz.
+    fs : sampling rate in Hz; None takes it from the time column (the mean of its regular intervals).
     kind : "rate" (values are rates) or "increment" (values are increments per sample,
         converted to rates by multiplying by fs).
-    unit : unit of the rate the values describe (for increments: increment unit per second),
-        e.g. "deg/h", "rad/s", "ug", "m/s^2"; the record is then in SI and knows its unit.
+    unit : unit of the rate every data column describes (for increments: increment unit per second),
+        e.g. "deg/h", "rad/s", "ug", "m/s^2" (or "dps", "deg/sec", "°/s", "mg" ...); the record is then
+        in SI and knows its unit.
+    units : units per column or per kind instead: ``{"gyro": "deg/s", "accel": "g"}`` (kinds by column
+        name: gyro_x, gx, wx ... / acc_x, ax, fx ...), ``{"gx": "deg/s", "ax": "g", ...}``, or a sequence of
+        one unit per data column. A gyro unit on an accelerometer-named column (or the reverse) is an error.
     scale : extra factor applied to every value (legacy; with no ``unit`` the record's
         unit stays unknown).
-    columns : optional sequence of column indices or names to keep.
+    columns : optional sequence of column indices or names to keep (other columns, also text ones such
+        as ISO time strings, are not read).
+    delimiter : "auto" (default: tab, ';', ',' or whitespace, from the first data line), a separator, or
+        None for whitespace.
+    decimal : "." or "," (a decimal comma, with a separator other than ",").
+    time : "auto" (a column named t, t_s, time, timestamp, Time (ms) ..., else a regularly increasing
+        first column), a column name or index, or None. The time column is never a data column unless
+        ``columns`` names it; the record's ``t`` holds it in seconds (ms, us, ns by its name or, later,
+        by :func:`check_record` against ``fs``).
 
-    A malformed line raises ``ValueError`` naming its line number.
+    A malformed line raises ``ValueError`` naming its line number, with a hint when the line looks like
+    another separator, a decimal comma or a text column.
+
+    Example
+    -------
+    >>> rec = read_imu_csv("bench.csv", units={"gyro": "deg/s", "accel": "g"})   # doctest: +SKIP
+    >>> rec.names, rec.fs, rec.units          # time column used for fs, not analysed  # doctest: +SKIP
     """
-    fs = check_positive(fs, "fs")
+    fs = None if fs is None else check_positive(fs, "fs")
     scale = check_positive(scale, "scale")
     check_choice(kind, "kind", ("rate", "increment"))
-    factor = scale * (fs if kind == "increment" else 1.0)
-    si = None
-    if unit is not None:
-        si = si_unit_of(unit)
-        factor *= UNITS[unit]
     p = Path(path)
-    blocks = _iter_blocks(p, delimiter, 1 << 16)
-    names = next(blocks)
+    blocks = _iter_blocks(p, delimiter, 1 << 16, decimal)
+    names, delim, first_row = next(blocks)
     idx = _select(names, columns)
-    parts = [_parse_rows(lines, linenos, len(names), delimiter, f"CSV file {p.name}")[:, idx]
-             for linenos, lines in blocks]
-    data = np.concatenate(parts) if parts else np.empty((0, len(idx)))
-    if data.shape[0] < 2:
-        raise ValueError(f"CSV file {p.name}: needs at least 2 data rows, got {data.shape[0]}")
-    return CsvRecord(rates=data * factor, fs=fs, names=tuple(names[k] for k in idx), unit=si)
+    t_named = time_column(names, time)
+    cells = _split(first_row, delim)
+    probe = time == "auto" and t_named is None and bool(cells) and _number(cells[0], decimal)
+    want = sorted(set(idx) | ({t_named} if t_named is not None else set()) | ({0} if probe else set()))
+    blocks.close()   # rows by numpy's C parser (fogbook._textread); line by line, naming a bad line, where needed
+    table = _textread.read_rows(p, first_row, len(names), delim, want, decimal, lambda lines, linenos: _parse_rows(
+        lines, linenos, len(names), delim, f"CSV file {p.name}", want, decimal, names))
+    if table.shape[0] < 2:
+        raise ValueError(f"CSV file {p.name}: needs at least 2 data rows, got {table.shape[0]}")
+    col = {k: table[:, j] for j, k in enumerate(want)}
+    t_idx = t_named if t_named is not None else time_column(names, time, col.get(0))
+    t = None
+    if t_idx is not None:
+        t = col[t_idx] * _time_scale(names[t_idx])
+        if fs is None:
+            d = np.diff(t)
+            med = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
+            normal = (d > 0) & (d <= 1.5 * med)
+            if not np.any(normal):
+                raise ValueError(f"fs: the time column {names[t_idx]!r} does not increase; give fs")
+            fs_used = 1.0 / float(np.mean(d[normal]))
+        else:
+            fs_used = fs
+    elif fs is None:
+        raise ValueError(f"fs: give the sampling rate (Hz); CSV file {p.name} has no time column to take it from "
+                         f"(columns {list(names)})")
+    else:
+        fs_used = fs
+    data_idx = [k for k in idx if k != t_idx] if columns is None else list(idx)
+    sensor_idx = [k for k in data_idx if k != t_idx]
+    declared = resolve_units(names, sensor_idx, unit, units)
+    dec_of = dict(zip(sensor_idx, declared))
+    factor = scale * (fs_used if kind == "increment" else 1.0)
+    out = np.empty((table.shape[0], len(data_idx)))
+    si_units, kinds, dec_units = [], [], []
+    for j, k in enumerate(data_idx):
+        if k == t_idx:
+            out[:, j] = t
+            si_units.append("s")
+            kinds.append("time")
+            dec_units.append("s")
+            continue
+        u = dec_of[k]
+        si = None if u is None else si_unit_of(u)
+        out[:, j] = col[k] * (factor * (UNITS[u] if u is not None else 1.0))
+        si_units.append(si)
+        kinds.append(None if si is None else ("gyro" if si == "rad/s" else "accel"))
+        dec_units.append(u)
+    sensor_si = {u for u, kd in zip(si_units, kinds) if kd != "time"}
+    common = sensor_si.pop() if len(sensor_si) == 1 else None
+    return CsvRecord(rates=out, fs=fs_used, names=tuple(names[k] for k in data_idx), unit=common, t=t,
+                     units=tuple(si_units), kinds=tuple(kinds), declared_units=tuple(dec_units),
+                     time_name=None if t_idx is None else names[t_idx], fs_declared=fs)
 
 
 # ----------------------------------------------------------------------------- long records on disk
@@ -396,25 +680,29 @@ def open_raw(path: str | os.PathLike, n_cols: int, dtype="float64") -> ColumnFil
 
 
 def text_to_columns(path: str | os.PathLike, out: str | os.PathLike, *, delimiter: str | None = ",",
-                    columns=None, progress=None) -> ColumnFile:
+                    columns=None, progress=None, decimal: str = ".") -> ColumnFile:
     """Stream a text table into a raw float64 file ``out`` (one pass, small buffers) and open it.
 
-    Header, comments, blank lines and errors as in :func:`read_imu_csv`; ``progress(fraction)``
-    gets the fraction of the input bytes read.
+    Header, comments, blank lines, separators (``delimiter="auto"``), ``decimal`` and errors as in
+    :func:`read_imu_csv`; columns not in ``columns`` (text ones too) are not read;
+    ``progress(fraction)`` gets the fraction of the input bytes read.
     """
     p = Path(path)
     total = max(p.stat().st_size, 1)
     done = 0
-    blocks = _iter_blocks(p, delimiter, 1 << 16)
-    names = next(blocks)
+    blocks = _iter_blocks(p, delimiter, 1 << 16, decimal)
+    names, delimiter, first_row = next(blocks)
+    blocks.close()   # rows by numpy's C parser in blocks (fogbook._textread); line by line where needed
     idx = _select(names, columns)
     rows = 0
     with open(out, "wb") as fh:
-        for linenos, lines in blocks:
-            data = _parse_rows(lines, linenos, len(names), delimiter, f"{p.name}")[:, idx]
+        for data, n_chars in _textread.iter_rows(p, first_row, len(names), delimiter, idx, decimal,
+                                                 lambda lines, linenos: _parse_rows(
+                                                     lines, linenos, len(names), delimiter, f"{p.name}", idx,
+                                                     decimal, names)):
             np.ascontiguousarray(data).tofile(fh)
             rows += data.shape[0]
-            done += sum(len(ln) for ln in lines)
+            done += n_chars
             if progress:
                 progress(min(done / total, 1.0))
     if rows < 2:
@@ -424,12 +712,26 @@ def text_to_columns(path: str | os.PathLike, out: str | os.PathLike, *, delimite
 
 
 def sniff_format(path: str | os.PathLike) -> str:
-    """"npy", "psins" or "text" from the file's first bytes ("raw" binary must be asked for)."""
+    """"npy", "psins", "mat", "rosbag" or "text" from the file's name and first bytes ("raw" binary must be
+    asked for). A ROS 2 bag is a folder (with ``metadata.yaml``) or a ``.db3`` / ``.mcap`` file; MATLAB and
+    ROS 1 files are known by their extension or their header (:mod:`fogbook.formats` reads both)."""
     p = Path(path)
+    if p.is_dir():
+        if (p / "metadata.yaml").is_file():
+            return "rosbag"
+        raise ValueError(f"{p.name}: a folder, and not a ROS 2 bag (no metadata.yaml in it)")
+    if p.suffix.lower() in (".bag", ".db3", ".mcap"):
+        return "rosbag"
+    if p.suffix.lower() == ".mat":
+        return "mat"
     with open(p, "rb") as fh:
         head = fh.read(4096)
     if head.startswith(b"\x93NUMPY"):
         return "npy"
+    if head.startswith(b"#ROSBAG V"):
+        return "rosbag"
+    if head.startswith(b"MATLAB "):
+        return "mat"
     try:
         text = head.decode("utf-8")
     except UnicodeDecodeError:

@@ -60,7 +60,7 @@ from .units import EARTH_RATE, G0
 from .validate import as_array, check_choice, check_in_range, check_int, check_positive
 
 __all__ = [
-    "RlsResult", "rls_ar", "rls_arma", "ArNoiseModel", "fit_ar_plus_noise", "ar1_noise_from_arma11",
+    "RlsResult", "rls_ar", "rls_arma", "rls_arma_final", "ArNoiseModel", "fit_ar_plus_noise", "ar1_noise_from_arma11",
     "arma11_from_ar1_noise",
     "ar_state_space",
     "SteadyState", "steady_state", "KalmanDenoise", "kalman_denoise", "steady_state_denoise",
@@ -124,6 +124,8 @@ def _recursive_fit(x: np.ndarray, p: int, q: int, lam: float, delta: float, *, r
 
 
 def _roots_outside(poly: np.ndarray) -> bool:
+    if poly.size == 2:  # 1 + c z: its root -1/c lies outside the unit circle exactly when |c| < 1 (none for c = 0)
+        return bool(abs(poly[1]) < abs(poly[0]))
     return poly.size <= 1 or bool(np.all(np.abs(np.roots(poly[::-1])) > 1.0))
 
 
@@ -181,6 +183,73 @@ def rls_arma(x, p: int, q: int, lam: float = 1.0, *, delta: float = 1e6, demean:
         if theta0.size != p + q:
             raise ValueError(f"theta0 must hold p + q = {p + q} values, got {theta0.size}")
     return _recursive_fit(x, p, q, lam, delta, rpem=True, theta0=theta0)
+
+
+def _roots_outside_rows(c: np.ndarray) -> np.ndarray:
+    """Row-wise :func:`_roots_outside` of 1 + c_1 z + ... + c_q z^q for a (R, q) array of coefficients."""
+    if c.shape[1] == 1:
+        return np.abs(c[:, 0]) < 1.0
+    comp = np.zeros((c.shape[0], c.shape[1], c.shape[1]))   # reciprocal roots = eigenvalues of the companion matrix
+    comp[:, 0, :] = -c
+    comp[:, 1:, :-1] = np.eye(c.shape[1] - 1)
+    return np.all(np.abs(np.linalg.eigvals(comp)) < 1.0, axis=1)
+
+
+def rls_arma_final(records, p: int, q: int, lam: float = 1.0, *, delta: float = 1e6, demean: bool = True,
+                   method: str = "rpem", theta0=None) -> np.ndarray:
+    """Final recursive ARMA(p, q) estimate of each of several records, in one vectorised recursion.
+
+    The same recursion as :func:`rls_arma` (same arguments; ``records`` is (R, n), one record per row,
+    and ``theta0`` is None, one start for all rows or one per row), run on all rows at once so that an
+    ensemble of records costs about as much as one. Returns the final ``[phi, theta]`` of each row,
+    shape (R, p + q); each row equals ``rls_arma(row, ...).final`` up to floating-point round-off.
+    """
+    x = np.asarray(records, dtype=float)
+    if x.ndim != 2 or x.shape[0] < 1 or x.shape[1] < 10 or not np.all(np.isfinite(x)):
+        raise ValueError(f"records must be a finite (R, n) array with n >= 10, got shape {x.shape}")
+    p = check_int(p, "p", minimum=0)
+    q = check_int(q, "q", minimum=0)
+    if p + q == 0:
+        raise ValueError("p + q must be >= 1")
+    lam = check_in_range(lam, "lam", 0.0, 1.0)
+    if lam == 0.0:
+        raise ValueError("lam must be > 0")
+    if x.shape[1] < 2 * (p + q) + 10:
+        raise ValueError(f"order (p={p}, q={q}) cannot be supported by {x.shape[1]} samples")
+    delta = check_positive(delta, "delta")
+    check_choice(method, "method", ("rpem", "els"))
+    rpem = method == "rpem" and q > 0
+    if demean:
+        x = x - x.mean(axis=1, keepdims=True)
+    n_rec, d = x.shape[0], p + q
+    theta = np.zeros((n_rec, d))
+    if theta0 is not None:
+        if method != "rpem":
+            raise ValueError("theta0 is a warm start for method='rpem' only")
+        theta = np.array(np.broadcast_to(np.asarray(theta0, dtype=float), (n_rec, d)))
+    tiny = np.finfo(float).tiny
+    P = np.eye(d)[None, :, :] * (delta / np.maximum(np.var(x, axis=1), tiny))[:, None, None]
+    e_hist = np.zeros((n_rec, q))
+    psi_hist = np.zeros((n_rec, q, d))
+    for t in range(p, x.shape[1]):
+        h = np.concatenate([x[:, t - p:t][:, ::-1], e_hist], axis=1)
+        psi = h - np.einsum("rj,rjd->rd", theta[:, p:], psi_hist) if rpem else h
+        err = x[:, t] - np.einsum("rd,rd->r", h, theta)
+        Ppsi = np.einsum("rij,rj->ri", P, psi)
+        k = Ppsi / (lam + np.einsum("rd,rd->r", psi, Ppsi))[:, None]
+        new = theta + k * err[:, None]
+        if rpem:
+            bad = ~_roots_outside_rows(new[:, p:])
+            new[bad, p:] = theta[bad, p:]   # keep the MA part invertible (projection)
+        theta = new
+        P = (P - k[:, :, None] * Ppsi[:, None, :]) / lam
+        P = 0.5 * (P + np.swapaxes(P, 1, 2))
+        if q:
+            post = x[:, t] - np.einsum("rd,rd->r", h, theta)
+            e_hist = np.concatenate([post[:, None], e_hist[:, :-1]], axis=1)
+            if rpem:
+                psi_hist = np.concatenate([psi[:, None, :], psi_hist[:, :-1]], axis=1)
+    return theta
 
 
 # ----------------------------------------------------------------------------- AR + noise model

@@ -46,6 +46,8 @@ __all__ = [
     "OutlierResult",
     "reject_outliers",
     "FusionResult",
+    "FUSION_VARIANCES",
+    "record_variances",
     "adaptive_fusion",
     "GreyAccuracy",
     "GreyModel",
@@ -187,26 +189,11 @@ class FusionResult:
                 f"(best single record {np.min(self.variances):.3g})")
 
 
-def adaptive_fusion(records, variance: str = "diff") -> FusionResult:
-    """Weighted adaptive fusion of k records of one quantity (Book §6.2.2).
+#: noise-variance estimators of :func:`record_variances` / :func:`adaptive_fusion`
+FUSION_VARIANCES = ("diff", "sample", "cross", "cross-diff")
 
-    With independent noise variances s_i^2, the unbiased combination sum_i w_i x_i
-    (sum w_i = 1) of least variance has w_i = (1/s_i^2) / sum_j (1/s_j^2) and variance
-    1 / sum_j (1/s_j^2) (Lagrange multiplier on sum w_i^2 s_i^2). The weights adapt to the data:
-    each s_i^2 is estimated from its own record —
 
-    * ``"diff"``: half the variance of the first differences (insensitive to a slow common
-      trend such as the bias drift of a stress test);
-    * ``"sample"``: the sample variance (for records of a constant).
-
-    NaN points (rejected outliers) are skipped: at such a point the weights of the remaining
-    records are renormalised.
-
-    Parameters
-    ----------
-    records : (k, n) array, k >= 2.
-    variance : "diff" | "sample".
-    """
+def _check_records(records) -> np.ndarray:
     X = as_array(records, "records", ndim=2, finite=False)
     if np.any(np.isinf(X)):
         raise ValueError("records must not hold inf (use NaN for a rejected point)")
@@ -215,15 +202,90 @@ def adaptive_fusion(records, variance: str = "diff") -> FusionResult:
         raise ValueError(f"records needs at least 2 records (rows), got {k}")
     if n < 3:
         raise ValueError(f"records needs at least 3 points per record, got {n}")
-    variance = check_choice(variance, "variance", ("diff", "sample"))
+    return X
+
+
+def _pairwise_cov(Y: np.ndarray) -> np.ndarray:
+    """(k, k) sample covariances of the rows of Y, each pair over the points finite in both (NaN if < 2)."""
+    k = Y.shape[0]
+    ok = np.isfinite(Y)
+    C = np.full((k, k), np.nan)
+    for i in range(k):
+        for j in range(i, k):
+            m = ok[i] & ok[j]
+            if m.sum() >= 2:
+                a, b = Y[i, m] - Y[i, m].mean(), Y[j, m] - Y[j, m].mean()
+                C[i, j] = C[j, i] = float(a @ b) / (m.sum() - 1)
+    return C
+
+
+def record_variances(records, variance: str = "diff") -> np.ndarray:
+    """Noise variance of each of k records of one quantity, x_i = X + v_i (Book §6.2.2); (k,), may be <= 0
+    for the cross-covariance estimators (:func:`adaptive_fusion` refuses such an estimate).
+
+    * ``"diff"``: half the variance of the record's own first differences (blind to a slow trend of X);
+    * ``"sample"``: the record's sample variance (for records of a constant);
+    * ``"cross"``: the classic estimator of adaptive weighted fusion, from the cross-covariances between
+      the records: R_ii - mean_{j != i} R_ij (sample covariances). The common signal X cancels in
+      expectation, whatever its shape, but its sample cross terms with the noise, of order
+      sigma_X sigma_i / sqrt(n), stay: a strong trend swamps the estimate;
+    * ``"cross-diff"``: the same on the first differences, halved: blind to a slow trend (as ``"diff"``)
+      *and* to a common fast fluctuation of X (which ``"diff"`` counts into every record's variance);
+      its price is the sampling noise of the cross terms, about sigma_i sigma_j / sqrt(n) against
+      sigma_i^2 — large for the best record when the others are much noisier.
+
+    NaN points are skipped (each covariance over the points finite in both records).
+    """
+    X = _check_records(records)
+    variance = check_choice(variance, "variance", FUSION_VARIANCES)
     if variance == "diff":
         var = 0.5 * np.nanvar(np.diff(X, axis=1), axis=1, ddof=1)
-    else:
+    elif variance == "sample":
         var = np.nanvar(X, axis=1, ddof=1)
+    else:
+        Y = np.diff(X, axis=1) if variance == "cross-diff" else X
+        C = _pairwise_cov(Y)
+        k = C.shape[0]
+        off = np.where(np.eye(k, dtype=bool), np.nan, C)
+        var = (np.diag(C) - np.nanmean(off, axis=1)) * (0.5 if variance == "cross-diff" else 1.0)
     if not np.all(np.isfinite(var)):
         raise ValueError("records: a record has too few finite points to estimate its variance")
+    return var
+
+
+def adaptive_fusion(records, variance: str = "diff") -> FusionResult:
+    """Weighted adaptive fusion of k records of one quantity (Book §6.2.2).
+
+    With independent noise variances s_i^2, the unbiased combination sum_i w_i x_i
+    (sum w_i = 1) of least variance has w_i = (1/s_i^2) / sum_j (1/s_j^2) and variance
+    1 / sum_j (1/s_j^2) (Lagrange multiplier on sum w_i^2 s_i^2). The weights adapt to the data:
+    each s_i^2 is estimated by :func:`record_variances` —
+
+    * ``"diff"`` (default): half the variance of the record's first differences (insensitive to a
+      slow common trend such as the bias drift of a stress test);
+    * ``"sample"``: the sample variance (for records of a constant);
+    * ``"cross"``, ``"cross-diff"``: from the cross-covariances between the records (the classic
+      adaptive weighted fusion, R_ii - R_ij, which removes the common signal), on the records or on
+      their first differences.
+
+    NaN points (rejected outliers) are skipped: at such a point the weights of the remaining
+    records are renormalised.
+
+    Parameters
+    ----------
+    records : (k, n) array, k >= 2.
+    variance : "diff" | "sample" | "cross" | "cross-diff".
+
+    Raises ``ValueError`` when an estimated variance is not positive (a record without noise, or a
+    cross-covariance estimate swamped by its sampling noise: its weight would be infinite or negative).
+    """
+    X = _check_records(records)
+    var = record_variances(X, variance)
     if np.any(var <= 0):
-        raise ValueError("records: a record has zero variance; its weight would be infinite")
+        bad = int(np.flatnonzero(var <= 0)[0])
+        raise ValueError(f"records: the {variance!r} estimate of record {bad}'s noise variance is {var[bad]:.3g}, not "
+                         "positive (a record of zero variance, or a cross-covariance estimate swamped by its sampling "
+                         "noise): its weight would be infinite or negative (try variance='diff')")
     inv = 1.0 / var
     weights = inv / inv.sum()
     ok = np.isfinite(X)
@@ -386,9 +448,21 @@ def optimal_background(x0, initial: str = "first") -> GreyModel:
     from scipy.optimize import minimize_scalar  # lazy: scipy.optimize costs ~1 s to import
 
     x0 = _check_series(x0)
+    initial = check_choice(initial, "initial", ("first", "last"))
+    x1 = np.cumsum(x0)
+    k = np.arange(1, x0.size + 1)
 
     def cost(lam):
-        return gm11(x0, background=float(lam), initial=initial).accuracy().mean_relative_error
+        # gm11(x0, background=lam, initial=initial).accuracy().mean_relative_error, the same arithmetic without
+        # the argument checks (the optimiser calls it some 25 times per fit)
+        lam = float(lam)
+        z1 = lam * x1[1:] + (1.0 - lam) * x1[:-1]
+        (a, b), *_ = np.linalg.lstsq(np.column_stack([-z1, np.ones(z1.size)]), x0[1:], rcond=None)
+        if not (np.isfinite(a) and np.isfinite(b)):
+            raise ValueError("x0: the least-squares fit of GM(1,1) failed (degenerate data)")
+        fitted = GreyModel(x0=x0, a=float(a), b=float(b), background=lam, initial=initial,
+                           fitted=np.empty(0))._x0hat(k)
+        return float((np.abs(x0 - fitted) / np.abs(x0))[1:].mean())
 
     res = minimize_scalar(cost, bounds=(0.0, 1.0), method="bounded", options={"xatol": 1e-6})
     return gm11(x0, background=float(res.x), initial=initial)

@@ -60,6 +60,9 @@ __all__ = [
     "cdkf_transform",
     "CDKF",
     "run_cdkf",
+    "cdkf_transform_batch",
+    "BatchRun",
+    "run_cdkf_batch",
 ]
 
 
@@ -995,3 +998,215 @@ def run_cdkf(filt: CDKF, zs) -> AdaptiveRun:
     if not isinstance(filt, CDKF):
         raise TypeError(f"filt must be a fogbook.filters.CDKF, got {type(filt).__name__}")
     return _run_adaptive(filt, zs)
+
+
+# ----------------------------------------------------------------------------
+# many runs at once: the CDKF and strong-tracking CDKF over a stack of R runs (Monte Carlo)
+# ----------------------------------------------------------------------------
+def _batch_sqrt(cov: np.ndarray) -> np.ndarray:
+    """(R, n, n) square roots S S' = cov: Cholesky, or the eigen-decomposition root where that fails."""
+    try:
+        return np.linalg.cholesky(cov)
+    except np.linalg.LinAlgError:
+        out = np.empty_like(cov)
+        for r in range(cov.shape[0]):
+            try:
+                out[r] = np.linalg.cholesky(cov[r])
+            except np.linalg.LinAlgError:   # semi-definite: symmetric root, as cdkf_transform
+                w, U = np.linalg.eigh(cov[r])
+                out[r] = U * np.sqrt(np.clip(w, 0.0, None))
+        return out
+
+
+def _sym_batch(P: np.ndarray) -> np.ndarray:
+    return 0.5 * (P + np.swapaxes(P, -1, -2))
+
+
+def cdkf_transform_batch(fx: Callable, mean, cov, h: float = float(np.sqrt(3.0))):
+    """:func:`cdkf_transform` of R Gaussians at once: ``mean`` (R, n), ``cov`` (R, n, n); ``fx`` maps the
+    (R, 2n+1, n) sigma points to (R, 2n+1, m) (point 0 the mean, 1..n the +h s_j, n+1..2n the -h s_j).
+
+    Returns (y_mean (R, m), P_yy (R, m, m), P_xy (R, n, m)), each equal to :func:`cdkf_transform` of that run.
+    """
+    if not callable(fx):
+        raise TypeError("fx must be callable fx(points) -> values")
+    mean = as_array(mean, "mean", ndim=2)
+    r, n = mean.shape
+    cov = as_array(cov, "cov", ndim=3, shape=(r, n, n))
+    h = check_positive(h, "h")
+    S = _batch_sqrt(_sym_batch(cov))
+    offs = h * np.swapaxes(S, -1, -2)                                   # (R, n, n): row j = h s_j
+    X = np.concatenate([mean[:, None, :], mean[:, None, :] + offs, mean[:, None, :] - offs], axis=1)
+    Y = np.asarray(fx(X), dtype=float)
+    if Y.ndim != 3 or Y.shape[:2] != (r, 2 * n + 1):
+        raise ValueError(f"fx must return an array of shape ({r}, {2 * n + 1}, m), got {Y.shape}")
+    y0, yp, ym = Y[:, 0], Y[:, 1:n + 1], Y[:, n + 1:]
+    h2 = h * h
+    y_mean = (h2 - n) / h2 * y0 + (yp + ym).sum(axis=1) / (2.0 * h2)
+    d1 = yp - ym
+    d2 = yp + ym - 2.0 * y0[:, None]
+    d1T, d2T = np.swapaxes(d1, -1, -2), np.swapaxes(d2, -1, -2)
+    P_yy = d1T @ d1 / (4.0 * h2) + (h2 - 1.0) / (4.0 * h2 * h2) * (d2T @ d2)
+    P_xy = S @ d1 / (2.0 * h)
+    return y_mean, _sym_batch(P_yy), P_xy
+
+
+@dataclass(frozen=True)
+class BatchRun:
+    """Result of :func:`run_cdkf_batch` for R runs of K steps: x (R, K, n); std (R, K, n); P (R, K, n, n) or
+    None; innov (R, K, m) and S (R, K, m, m) (NaN where a run had no measurement); nis (R, K) with the S the
+    filter used; nis_unfaded (R, K) with the S of lambda = 1 (the innovation test of the filter's past, which
+    the fading factor of the same step cannot hide; equal to nis without strong tracking); lam (R, K)."""
+
+    x: np.ndarray
+    std: np.ndarray
+    P: np.ndarray | None
+    innov: np.ndarray
+    S: np.ndarray
+    nis: np.ndarray
+    nis_unfaded: np.ndarray
+    lam: np.ndarray
+
+
+def _per_step(value, name: str, r: int, dim: int):
+    """A constant (dim, dim) / (R, dim, dim) matrix or a callable k -> such a matrix, as a callable -> (R, dim, dim)."""
+    if callable(value):
+        def get(k):
+            return np.broadcast_to(np.asarray(value(k), dtype=float), (r, dim, dim))
+        return get
+    arr = as_array(value, name, ndim=(2, 3))
+    arr = np.broadcast_to(arr, (r, dim, dim))
+    return lambda k: arr
+
+
+def run_cdkf_batch(fx: Callable, hx: Callable, Q, R, x0, P0, zs, *, h: float = float(np.sqrt(3.0)),
+                   strong_tracking: bool = False, rho: float = 0.95, beta: float = 1.0,
+                   keep_cov: bool = False) -> BatchRun:
+    """The :class:`CDKF` (optionally strong tracking) of R runs at once, each step's algebra stacked over the runs.
+
+    Parameters
+    ----------
+    fx, hx : callables ``fx(X, k)``, ``hx(X, k)`` on stacks of sigma points X (R, S, n) for the step k into
+        epoch k (so the model may change per run and per step), returning (R, S, n) and (R, S, m). ``hx`` may
+        instead be a linear measurement matrix H: (m, n), (R, m, n) or (R, K, m, n) — the Stirling transform
+        of a linear map is exact, so z- = H x-, P_zz = H P- H', P_xz = P- H' are used directly (the same
+        numbers up to round-off, without the sigma points of the measurement).
+    Q : (n, n), (R, n, n) or a callable ``k -> `` either (process noise of the step into epoch k).
+    R : (m, m) or (R, m, m) measurement noise.
+    x0, P0 : (n,) / (R, n) and (n, n) / (R, n, n).
+    zs : (R, K, m) measurements; a run whose row is all NaN at step k only predicts there.
+    h, strong_tracking, rho, beta : as :class:`CDKF`.
+    keep_cov : also return every posterior covariance (R, K, n, n).
+
+    Each run's result equals :func:`run_cdkf` on that run alone (tested), including the strong-tracking
+    fading factor lambda = max(1, tr(V - H~ Q H~' - beta R) / tr(H~ P_f H~')), H~ = P_xz' (P-)^-1.
+    """
+    zs = as_array(zs, "zs", ndim=3, finite=False)
+    r, K, m = zs.shape
+    x = np.broadcast_to(as_array(x0, "x0", ndim=(1, 2)), (r, np.shape(x0)[-1])).astype(float).copy()
+    n = x.shape[1]
+    P = np.broadcast_to(as_array(P0, "P0", ndim=(2, 3)), (r, n, n)).astype(float).copy()
+    for i in range(r):
+        check_covariance(P[i], "P0", n)
+    Qk = _per_step(Q, "Q", r, n)
+    H_lin = None
+    if not callable(hx):
+        Harr = as_array(hx, "hx (a linear measurement matrix)", ndim=(2, 3, 4))
+        if Harr.ndim == 4:
+            if Harr.shape[:2] != (r, K) or Harr.shape[-1] != n:
+                raise ValueError(f"hx as a matrix stack must have shape ({r}, {K}, m, {n}), got {Harr.shape}")
+            H_lin = lambda k: Harr[:, k]
+        else:
+            Hb = np.broadcast_to(Harr, (r,) + Harr.shape[-2:])
+            if Hb.shape[-1] != n:
+                raise ValueError(f"hx as a matrix must have {n} columns, got {Harr.shape}")
+            H_lin = lambda k: Hb
+    R = as_array(R, "R", ndim=(2, 3))
+    for Ri in ([R] if R.ndim == 2 else R):
+        check_covariance(Ri, "R", m)
+    Rm = np.broadcast_to(R, (r, m, m))
+    h = check_positive(h, "h")
+    beta = check_weakening_factor(beta)
+    rho = check_forgetting_factor(rho)
+    out = dict(x=np.empty((r, K, n)), std=np.empty((r, K, n)), innov=np.full((r, K, m), np.nan),
+               S=np.full((r, K, m, m), np.nan), nis=np.full((r, K), np.nan), nis_unfaded=np.full((r, K), np.nan),
+               lam=np.ones((r, K)))
+    Ps = np.empty((r, K, n, n)) if keep_cov else None
+    V = np.zeros((r, m, m))
+    started = np.zeros(r, bool)
+    for k in range(K):
+        x_prior, Pf, _ = cdkf_transform_batch(lambda X: fx(X, k), x, P, h)
+        Q_k = Qk(k)
+        P_prior = _sym_batch(Pf + Q_k)
+        z = zs[:, k]
+        nan = np.isnan(z)
+        if np.any(nan.any(axis=1) & ~nan.all(axis=1)):
+            raise ValueError(f"zs[:, {k}]: a run's measurement is partly NaN (all finite or all NaN per run)")
+        use = ~nan.any(axis=1)
+        x, P = x_prior.copy(), P_prior.copy()
+        if np.any(use):
+            xu, Pu, Pfu, Qu, Ru = x_prior[use], P_prior[use], Pf[use], Q_k[use], Rm[use]
+            if H_lin is not None:
+                Hk = H_lin(k)[use]
+
+                def hk(X, P, Hk=Hk):
+                    PHT = P @ np.swapaxes(Hk, -1, -2)
+                    return np.einsum("rij,rj->ri", Hk, X), _sym_batch(Hk @ PHT), PHT
+            else:
+                if use.all():
+                    def hfun(X, k=k):
+                        return np.asarray(hx(X, k), dtype=float)
+                else:
+                    def hfun(X, k=k, use=use):
+                        return _hx_subset(hx, X, k, use, r)
+
+                def hk(X, P, hfun=hfun):
+                    return cdkf_transform_batch(hfun, X, P, h)
+            zp, Pzz, Pxz = hk(xu, Pu)
+            S = _sym_batch(Pzz + Ru)
+            g = z[use] - zp
+            nis0 = np.einsum("ri,ri->r", g, np.linalg.solve(S, g[..., None])[..., 0])
+            lam = np.ones(int(use.sum()))
+            if strong_tracking:
+                gg = np.einsum("ri,rj->rij", g, g)
+                st = started[use]
+                Vu = np.where(st[:, None, None], (rho * V[use] + gg) / (1.0 + rho), gg)
+                V[use] = Vu
+                started[use] = True
+                Hl = np.swapaxes(np.linalg.solve(Pu, Pxz), -1, -2)       # H~ = Pxz' (P-)^-1
+                Nm = Vu - Hl @ Qu @ np.swapaxes(Hl, -1, -2) - beta * Ru
+                Mm = Hl @ Pfu @ np.swapaxes(Hl, -1, -2)
+                trM = np.trace(Mm, axis1=-2, axis2=-1)
+                if not np.all(trM > 0):
+                    raise ValueError("M = H~ P_f H~' has zero trace: the fading factor is undefined")
+                lam = np.maximum(1.0, np.trace(Nm, axis1=-2, axis2=-1) / trM)
+                up = lam > 1.0
+                if np.any(up):
+                    Pu = Pu.copy()
+                    Pu[up] = _sym_batch(lam[up, None, None] * Pfu[up] + Qu[up])
+                    zp2, Pzz2, Pxz2 = hk(xu, Pu)
+                    zp, Pxz = zp.copy(), Pxz.copy()
+                    zp[up], Pxz[up] = zp2[up], Pxz2[up]
+                    S = S.copy()
+                    S[up] = _sym_batch(Pzz2[up] + Ru[up])
+                    g = z[use] - zp
+            Kg = np.swapaxes(np.linalg.solve(S, np.swapaxes(Pxz, -1, -2)), -1, -2)
+            x[use] = xu + np.einsum("rij,rj->ri", Kg, g)
+            P[use] = _sym_batch(Pu - Kg @ S @ np.swapaxes(Kg, -1, -2))
+            out["innov"][use, k], out["S"][use, k] = g, S
+            out["nis"][use, k] = np.einsum("ri,ri->r", g, np.linalg.solve(S, g[..., None])[..., 0])
+            out["nis_unfaded"][use, k] = nis0
+            out["lam"][use, k] = lam
+        out["x"][:, k] = x
+        out["std"][:, k] = np.sqrt(np.clip(np.diagonal(P, axis1=-2, axis2=-1), 0.0, None))
+        if keep_cov:
+            Ps[:, k] = P
+    return BatchRun(P=Ps, **out)
+
+
+def _hx_subset(hx: Callable, X: np.ndarray, k: int, use: np.ndarray, r: int) -> np.ndarray:
+    """hx on the sigma points of the runs ``use`` only: the points are placed in a full (R, S, n) stack
+    (other runs at zero) so that hx, which may index per-run data, sees the run order it expects."""
+    full = np.zeros((r,) + X.shape[1:])
+    full[use] = X
+    return np.asarray(hx(full, k), dtype=float)[use]

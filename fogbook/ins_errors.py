@@ -298,8 +298,8 @@ def expm_small(M) -> np.ndarray:
 
     ``expm(M) = (sum_k (M/2^s)^k / k!)^(2^s)`` with ``||M/2^s||_1 <= 1/2``; the truncation error
     is below 0.5^19/19! ~ 2e-23 relative before squaring. Used instead of scipy.linalg.expm for
-    the 30x30 Van Loan matrices, where scipy's Pade solver costs ~10 ms per call on this
-    machine's threaded BLAS (pure matrix products cost microseconds).
+    the 30x30 Van Loan matrices, where scipy's Pade solver goes through this machine's threaded
+    BLAS solve and costs far more per call than these plain matrix products.
     """
     M = as_array(M, "M", ndim=2)
     norm = float(np.max(np.sum(np.abs(M), axis=0))) if M.size else 0.0

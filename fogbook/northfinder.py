@@ -8,8 +8,12 @@ position phi_j (rad, measured like the yaw: counter-clockwise seen from above) f
 C_bn = C_z(psi) C_x(theta) C_y(gamma)), the body yaw at position j is psi + phi_j.
 
 Error model of the north finder and of its FOGs (§7.1.2-7.1.3), stated once. Gyro k has its
-sensitive axis at angle alpha_k in the table plane (x gyro alpha = 0, forward y gyro alpha = pi/2;
-``n_gyros=1`` uses the forward gyro alone). Its mean reading over dwell j, after levelling, is
+sensitive axis at angle alpha_k in the table plane, counted from body x towards body y (x gyro
+alpha = 0, forward y gyro alpha = pi/2; ``n_gyros=1`` uses the forward gyro alone). A level gyro
+whose axis lies at the angle beta from north (counter-clockwise) reads Omega_N cos beta; body x
+points east at zero yaw, so gyro k's axis lies at beta = psi + phi_j + alpha_k - pi/2 and reads
+Omega_N sin(psi + phi_j + alpha_k) (the forward gyro Omega_N cos(psi + phi_j)). Its mean reading
+over dwell j, after levelling, is
 
     m_jk = (1 + s_k) Omega_N sin(psi + phi_j + alpha_k + mu_k)          Earth rate, scale factor, misalignment
            + v_E cos(psi + phi_j + alpha_k) + v_N sin(psi + phi_j + alpha_k)  magnetic field / base motion
@@ -20,8 +24,11 @@ sensitive axis at angle alpha_k in the table plane (x gyro alpha = 0, forward y 
 
 with Omega_N = Omega cos L, Omega_U = Omega sin L the horizontal and vertical Earth rate, s_k the
 scale-factor error, mu_k the gyro's horizontal misalignment, (v_E, v_N) a horizontal disturbing rate
-fixed in the navigation frame (the Faraday-effect bias k_B H_h of the horizontal geomagnetic field
-H_h along magnetic north, declination D: v = k_B H_h (sin D, cos D); or a slow rotation of the base),
+fixed in the navigation frame (the Faraday-effect bias of the horizontal geomagnetic field H_h along
+magnetic north, declination D: v = k_a H_h (sin D, cos D) from the coil's axial sensitivity k_a, and
+v = k_r H_h (cos D, -sin D), 90 deg away, from its radial (in-plane) sensitivity k_r, usually the
+larger term in polarisation-maintaining fibre coils; a slow rotation of the base; or, with the
+accelerometers on the base, their tilt error -(Omega_U / g) b_n),
 db_jk the change of the dwell mean of the gyro's correlated noise (bias instability, Markov, rate
 random walk, rate ramp) between positions and df_jk the accelerometer error in the tilt used to level.
 
@@ -53,6 +60,25 @@ the north-finding error follows the Allan curve, and the best dwell is where the
 smallest (§7.3.2-7.3.3). Rate random walk uses Cov(W(t), W(t')) = K^2 min(t, t'), the ramp R t is
 deterministic.
 
+Table errors (§7.1.2, §7.2). An **index error** (转位误差) delta phi_j -- the table stops at phi_j + delta phi_j
+while the estimator uses the nominal phi_j -- rotates the reading vector of position j: to first order
+e_jk = Omega_N cos(psi + phi_j + alpha_k) delta phi_j, so delta psi = sum_j c_j delta phi_j with
+c_j = sum_k w_jk Omega_N cos(psi + phi_j + alpha_k). The c_j sum to 1 (a common offset of every position is
+a heading offset, a table-zero error that only calibration removes); for two gyros at P equally spaced
+positions every c_j = 1/P, so the heading error is the mean index error and independent random index
+errors of rms sigma give sigma / sqrt(P). They cannot be estimated from the readings: a rotation of one
+position's reading vector is what a heading change at that position looks like. A **tilted table axis**
+(the base frame, the body at table angle 0, at pitch theta_0 and roll gamma_0) turns the body about an
+axis off the vertical: unlevelled, part of Omega_U reaches the gyros, a horizontal rate Omega_U x tilt fixed
+in n (first order, not cancelled); levelled, the readings are exact horizontal readings at the body's
+Euler yaw Psi_j = Psi_0 + phi_j + eps_j, eps_j = yaw(C_x(theta_0) C_y(gamma_0) C_z(phi_j)) - phi_j, which
+differs from phi_j at second order in the tilt (about 0.2 tilt^2): an index error the tilt makes. It can be
+estimated: the accelerometer dwell means, f_x + i f_y = U e^(-i phi_j) + C over the positions, give the
+base-frame tilt from U (C holds the accelerometer bias and a tilt of the table top), and
+``fit_positions(..., tilt_correction=True)`` solves with the positions phi_j + eps_j
+(:func:`table_axis_tilt`, :func:`tilted_axis_positions`). The budget's ``table_tilt`` term propagates the
+exact reading errors of the tilted table through w (levelled or not, corrected or not).
+
 Kalman filter (§7.4). Each of the four sensor outputs at a position is a constant c_i plus AR(2)
 noise s_i plus white noise v_i (the model of §1.4.2, identified with
 :func:`fogbook.denoise.fit_ar_plus_noise`); the states [c_i, s_i,t, s_i,t-1] of the four sensors make the
@@ -61,15 +87,18 @@ noise s_i plus white noise v_i (the model of §1.4.2, identified with
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
 from scipy.linalg import block_diag, solve_toeplitz
+from scipy.special import gammaincinv
 
 from . import earth
 from .denoise import ArNoiseModel, ar_state_space, rls_ar
 from .filters import run_linear
+from .rotation import dcm_from_euler, euler_from_dcm
 from .units import DEG, from_si
 from .validate import as_array, check_choice, check_int, check_nonnegative, check_positive
 
@@ -79,7 +108,8 @@ __all__ = [
     "structure_function", "NorthFinderErrors", "NorthFinderBudget", "error_budget", "error_vs_dwell",
     "optimal_dwell", "allan_optimal_dwell", "sensor_model_12", "kalman_12_reference", "kalman_means",
     "gls_weights", "ar2_autocov", "online_ar2_model", "check_positions", "wrap_angle", "parabolic_min",
-    "RANDOM_TERMS", "DETERMINISTIC_TERMS", "TERMS",
+    "RANDOM_TERMS", "DETERMINISTIC_TERMS", "TERMS", "NorthFinderWarning", "table_axis_tilt", "tilted_axis_positions",
+    "index_weights", "SIGNAL_BAND",
 ]
 
 #: the schemes of §7.3.1
@@ -88,6 +118,18 @@ SCHEMES = ("two", "four", "multi")
 MAX_LATITUDE = 89.0 * DEG
 _DISTINCT = 1e-6  # rad: positions closer than this (mod 2 pi) count as repeated
 _LEVELS = 44      # octaves summed in the structure function (2^44 u > 1e13 u: far beyond any correlation time)
+#: fitted horizontal Earth rate / Omega cos L outside this band: the readings do not show the Earth rate
+SIGNAL_BAND = (0.5, 2.0)
+_NO_SIGNAL = 1e-3           # below this ratio the readings carry no Earth-rate signal at all: refused
+_RESIDUAL_OF_SIGNAL = 0.25  # a fit residual above this fraction of Omega cos L swamps the signal
+_NOISE_QUANTILE = 0.999     # residual / stated noise above this chi-square quantile: the readings do not fit
+#: (name, readings in that unit / readings in rad/s) checked when the fitted amplitude is far too large
+_UNIT_GUESSES = (("deg/h (or arcsec/s)", 180.0 / math.pi * 3600.0),
+                 ("deg/s", 180.0 / math.pi), ("mrad/s", 1e3), ("urad/s", 1e6), ("deg/min", 180.0 / math.pi * 60.0))
+
+
+class NorthFinderWarning(UserWarning):
+    """A north-finding fit whose readings do not look like the Earth rate at the given latitude."""
 
 
 # ------------------------------------------------------------------------------------ geometry
@@ -254,7 +296,8 @@ def _rates_matrix(rates) -> np.ndarray:
     return w
 
 
-def fit_positions(rates, positions, latitude, *, accel=None, hint=None) -> HeadingSolution:
+def fit_positions(rates, positions, latitude, *, accel=None, hint=None, noise=None,
+                  tilt_correction: bool = False) -> HeadingSolution:
     """Solve the heading and the gyro biases from the mean readings at each table position (Book §7.1.1).
 
     Parameters
@@ -265,40 +308,156 @@ def fit_positions(rates, positions, latitude, *, accel=None, hint=None) -> Headi
     accel : (P, 2) mean [f_x, f_y] (m/s^2), optional: level the readings first (:func:`levelled_rates`).
     hint : rad, a coarse heading; required by the one-gyro two-position scheme to choose between the
         two solutions of sin(psi + phi_1 + alpha) = (m_1 - m_2) / (2 Omega_N), ignored otherwise.
+    noise : rad/s, optional: the 1-sigma noise of one dwell-mean reading. When given, a fit residual
+        beyond the 99.9 % chi-square quantile of that noise raises a :class:`NorthFinderWarning`.
+    tilt_correction : with ``accel``, estimate the tilt of the table axis from the accelerometer means
+        (:func:`table_axis_tilt`) and solve with the positions that tilt makes (:func:`tilted_axis_positions`),
+        removing the second-order index error of a tilted table (module docstring). The heading is then
+        the Euler yaw of the body at table angle 0.
+
+    Raises
+    ------
+    ValueError
+        Readings with no Earth-rate signal (all zero, or a fitted horizontal Earth rate below 1e-3 of
+        Omega cos L), or a fitted amplitude that matches Omega cos L in another unit (deg/h, deg/s, ...):
+        the message names the unit the readings look like.
+
+    Warns
+    -----
+    NorthFinderWarning
+        When the fitted horizontal Earth rate lies outside ``SIGNAL_BAND`` (0.5 - 2) times Omega cos L, the
+        fit residual exceeds a quarter of Omega cos L, or (with ``noise``) the residual does not fit the
+        stated noise: the heading is then not to be trusted (noise, a disturbed dwell, a wrong latitude or
+        a disturbing rate as large as the Earth rate).
     """
     lat = check_latitude(latitude)
     w = _rates_matrix(rates)
     pos = check_positions(positions, w.shape[0])
-    if accel is not None:
-        w = _rates_matrix(levelled_rates(w[:, 0] if w.shape[1] == 1 else w, accel, lat))
+    if noise is not None:
+        noise = check_positive(noise, "noise")
+    if not isinstance(tilt_correction, (bool, np.bool_)):
+        raise TypeError(f"tilt_correction must be True or False, got {tilt_correction!r}")
+    if tilt_correction and accel is None:
+        raise ValueError("tilt_correction needs the accelerometer means (accel=): they measure the table-axis tilt")
     alpha = axis_angles(w.shape[1])
+    single = _single_gyro_two(pos, alpha)
+    if accel is not None:
+        if tilt_correction:
+            pos = tilted_axis_positions(pos, table_axis_tilt(accel, pos, lat))
+        w = _rates_matrix(levelled_rates(w[:, 0] if w.shape[1] == 1 else w, accel, lat))
     omega_n, _ = _earth_components(lat)
-    if _single_gyro_two(pos, alpha):
+    if single:
         if hint is None:
             raise ValueError("hint (a coarse heading, rad) is required by the single-gyro two-position scheme: "
                              "sin(psi + phi_1 + alpha) has two solutions")
         hint = float(earth.check_angles_rad(hint, "hint", limit=4 * math.pi))
-        x = float(np.clip((w[0, 0] - w[1, 0]) / (2.0 * omega_n), -1.0, 1.0))
+        _check_nonzero(w)
+        x_raw = float((w[0, 0] - w[1, 0]) / (2.0 * omega_n))
+        _check_signal(abs(x_raw), lat, lower=False)
+        x = float(np.clip(x_raw, -1.0, 1.0))
         base = math.asin(x)
         cands = wrap_angle(np.array([base, math.pi - base]) - pos[0] - alpha[0])
         psi = float(cands[np.argmin(np.abs(wrap_angle(cands - hint)))])
         return HeadingSolution(psi, omega_n, np.array([0.5 * (w[0, 0] + w[1, 0])]), 0.0, "two-single")
     h = _design(pos, alpha)
     _check_rank(h, pos, alpha.size)
+    _check_nonzero(w)
     sol, *_ = np.linalg.lstsq(h, w.ravel(), rcond=None)
     resid = w.ravel() - h @ sol
     dof = h.shape[0] - h.shape[1]
     rms = float(np.sqrt(resid @ resid / dof)) if dof > 0 else 0.0
-    return HeadingSolution(float(math.atan2(sol[0], sol[1])), float(math.hypot(sol[0], sol[1])), sol[2:], rms, "lsq")
+    amplitude = float(math.hypot(sol[0], sol[1]))
+    _check_signal(amplitude / omega_n, lat)
+    _check_residual(rms, dof, omega_n, noise)
+    return HeadingSolution(float(math.atan2(sol[0], sol[1])), amplitude, sol[2:], rms, "lsq")
 
 
-def heading_from_positions(rates, positions, latitude, *, accel=None, hint=None) -> float:
+def _check_nonzero(w: np.ndarray) -> None:
+    if not np.any(w):
+        raise ValueError("rates are all zero: the readings carry no Earth-rate signal (is the gyro output connected, "
+                         "and are these the dwell means in rad/s?)")
+
+
+def _check_signal(ratio: float, lat: float, *, lower: bool = True) -> None:
+    """Refuse or warn when the fitted horizontal Earth rate is ``ratio`` times Omega cos L (see fit_positions)."""
+    omega_n = float(earth.earth_rate_n(lat)[1])
+    where = f"Omega cos L = {from_si(omega_n, 'deg/h'):.4g} deg/h at latitude {math.degrees(lat):.3f} deg"
+    if lower and ratio < _NO_SIGNAL:
+        raise ValueError(f"the readings carry no Earth-rate signal: the fitted horizontal Earth rate is {ratio:.3g} x "
+                         f"{where} (constant readings? a gyro axis not horizontal?)")
+    if ratio > 10 * SIGNAL_BAND[1]:
+        for unit, factor in _UNIT_GUESSES:
+            if abs(math.log(ratio / factor)) < math.log(1.5):
+                raise ValueError(f"the fitted horizontal Earth rate is {ratio:.4g} x {where}: the readings look like "
+                                 f"{unit}, not rad/s (convert with fogbook.units.to_si(x, {unit.split()[0]!r}))")
+    if ratio > SIGNAL_BAND[1] or (lower and ratio < SIGNAL_BAND[0]):
+        what = "(m1 - m2) / 2" if not lower else "the fitted horizontal Earth rate"
+        warnings.warn(f"{what} is {ratio:.3g} x {where}, outside {SIGNAL_BAND[0]:g}-{SIGNAL_BAND[1]:g} x: the readings "
+                      "do not show the Earth rate (noise or a disturbing rate as large as it, wrong units or latitude); "
+                      "the heading is unreliable", NorthFinderWarning, stacklevel=3)
+
+
+def _check_residual(rms: float, dof: int, omega_n: float, noise: float | None) -> None:
+    """Warn when the fit residual swamps the Earth rate or does not fit the stated noise (see fit_positions)."""
+    if dof <= 0:
+        return
+    if rms > _RESIDUAL_OF_SIGNAL * omega_n:
+        warnings.warn(f"the fit residual {from_si(rms, 'deg/h'):.4g} deg/h is {rms / omega_n:.2g} x the horizontal Earth "
+                      f"rate Omega cos L = {from_si(omega_n, 'deg/h'):.4g} deg/h: noise or a disturbance swamps the "
+                      "signal, the heading is unreliable", NorthFinderWarning, stacklevel=3)
+    elif noise is not None:
+        limit = noise * math.sqrt(2.0 * float(gammaincinv(0.5 * dof, _NOISE_QUANTILE)) / dof)   # chi-square quantile
+        if rms > limit:
+            warnings.warn(f"the fit residual {from_si(rms, 'deg/h'):.4g} deg/h is {rms / noise:.3g} x the stated noise "
+                          f"{from_si(noise, 'deg/h'):.4g} deg/h (99.9 % limit {limit / noise:.3g} x for {dof} degrees of "
+                          "freedom): a reading does not fit the model (a disturbed dwell, a wrong table position, "
+                          "or the noise is understated)", NorthFinderWarning, stacklevel=3)
+
+
+def heading_from_positions(rates, positions, latitude, *, accel=None, hint=None, noise=None,
+                           tilt_correction: bool = False) -> float:
     """Heading (rad, (-pi, pi], yaw counter-clockwise from north) from the position means (Book §7.1.1).
 
     Two-, four- and multi-position schemes by least squares with the constant gyro bias estimated
-    and cancelled; see :func:`fit_positions` for the parameters.
+    and cancelled; see :func:`fit_positions` for the parameters, its errors and warnings.
     """
-    return fit_positions(rates, positions, latitude, accel=accel, hint=hint).heading
+    return fit_positions(rates, positions, latitude, accel=accel, hint=hint, noise=noise,
+                         tilt_correction=tilt_correction).heading
+
+
+def table_axis_tilt(accel, positions, latitude) -> np.ndarray:
+    """Pitch and roll (rad) of the base frame -- the body at table angle 0 -- from the accelerometer means.
+
+    The body at table angle phi is the base frame turned by phi about the table axis, so the horizontal
+    specific force it measures is f_x + i f_y = U e^(-i phi) + C: U the base frame's own (f_x + i f_y), C a
+    constant (the accelerometer bias and a tilt of the table top on its axis). Least squares over the
+    positions (P >= 2 distinct) gives U, and theta_0 = asin(Im U / g), gamma_0 = asin(-Re U / (g cos theta_0)).
+    ``accel`` (P, 2) [f_x, f_y] (m/s^2) in table axes, ``positions`` (P,) rad.
+    """
+    lat = check_latitude(latitude)
+    pos = check_positions(positions)
+    f = as_array(accel, "accel", ndim=2, shape=(pos.size, 2))
+    z = f[:, 0] + 1j * f[:, 1]
+    a = np.column_stack([np.exp(-1j * pos), np.ones(pos.size)])
+    (u, _), *_ = np.linalg.lstsq(a, z, rcond=None)
+    return np.array(level_from_accel([u.real, u.imag], lat))
+
+
+def tilted_axis_positions(positions, tilt) -> np.ndarray:
+    """Body Euler-yaw offsets of a tilted table: phi_j + eps_j, eps_j = yaw(C_x(theta_0) C_y(gamma_0) C_z(phi_j)) - phi_j.
+
+    ``tilt`` = (theta_0, gamma_0), the pitch and roll (rad) of the base frame (:func:`table_axis_tilt`). With
+    C_bn(phi) = C_z(Psi_0) C_x(theta_0) C_y(gamma_0) C_z(phi) the body's Euler yaw at table angle phi is
+    Psi_0 + phi + eps: the levelled readings are exact horizontal readings at these angles (eps ~ tilt^2).
+    """
+    pos = as_array(positions, "positions", ndim=1)
+    t = as_array(tilt, "tilt", ndim=1, shape=(2,))
+    if np.any(np.abs(t) >= math.pi / 6):
+        raise ValueError(f"tilt must be the table-axis pitch and roll in rad, below 30 deg; got {t.tolist()}")
+    c0 = dcm_from_euler([t[0], t[1], 0.0])
+    cz = dcm_from_euler(np.column_stack([np.zeros(pos.size), np.zeros(pos.size), pos]))
+    yaw = euler_from_dcm(c0[None] @ cz)[:, 2]
+    return pos + wrap_angle(yaw - pos)
 
 
 def heading_weights(positions, heading, latitude, n_gyros: int = 2) -> np.ndarray:
@@ -413,7 +572,32 @@ class NorthFinderErrors:
     base_rate_en : (2,) horizontal angular rate of the base [east, north] (rad/s);
     latitude_error : error of the latitude given to the estimator (rad);
     accel_bias : (2,) [x, y] (m/s^2); accel_vrw : m/s/sqrt(s);
-    accel_bias_instability_adev : callable tau -> Allan deviation (m/s^2), or None.
+    accel_bias_instability_adev : callable tau -> Allan deviation (m/s^2), or None;
+    accel_on_table : True (default) when the levelling accelerometers turn with the table: their constant
+        bias is a constant tilt error, -Omega_U b / g on each gyro, cancelled; False when they sit on the
+        base (aligned with the table axes at table angle 0): the bias is then a tilt error fixed in the
+        navigation frame, the horizontal rate v = -(Omega_U / g) b_n (b_n the bias vector in E, N), and
+        the budget's ``accel_bias`` term is its first-order error, about -tan L b_E / g;
+    index_error : rad, scalar (every position) or (P,): the table stops at phi_j + index_error_j while the
+        estimator uses phi_j (deterministic, term ``index_error``: the exact reading errors through w);
+    index_noise : rad, 1 sigma of independent random index errors, one per position (term ``index_noise``:
+        sigma sqrt(sum_j c_j^2), c_j of :func:`index_weights`);
+    table_tilt : (2,) (base_pitch, base_roll) (rad): the table axis tilted in the navigation frame as in
+        :func:`fogbook.sim.turntable`, C_nt0 = C_x(base_pitch) C_y(base_roll) (term ``table_tilt``);
+    levelled : the readings are levelled with the accelerometers (True, the default of the estimator and
+        of :func:`fogbook.studies.northfinder.simulate`); False: the raw readings, where the tilt moves part of
+        Omega_U onto the gyro axes (first order);
+    tilt_corrected : the estimator corrects the levelled tilt's second-order index error
+        (``fit_positions(..., tilt_correction=True)``): the ``table_tilt`` term is then 0.
+
+    The magnetic term is the Faraday bias of the horizontal field expressed as one rate along magnetic
+    north, ``magnetic_rate`` at ``declination``. A coil has an axial sensitivity (field along the gyro
+    axis) and a radial one (field in the coil plane, from the fibre's twist and birefringence); in
+    polarisation-maintaining (PM) fibre coils the radial term is usually the larger, and for a horizontal
+    gyro it acts on the horizontal field component 90 deg away from the axis: the axial part gives a rate
+    k_a H_h along the field direction, the radial part k_r H_h perpendicular to it, so their heading
+    errors go as sin D and cos D respectively. :func:`fogbook.studies.northfinder.magnetic_rate_en`
+    combines both into this one rate and declination.
     """
 
     gyro_bias: float | Sequence[float] = 0.0
@@ -430,8 +614,28 @@ class NorthFinderErrors:
     accel_bias: Sequence[float] = (0.0, 0.0)
     accel_vrw: float = 0.0
     accel_bias_instability_adev: Callable | None = None
+    accel_on_table: bool = True
+    index_error: float | Sequence[float] = 0.0
+    index_noise: float = 0.0
+    table_tilt: Sequence[float] = (0.0, 0.0)
+    levelled: bool = True
+    tilt_corrected: bool = False
 
     def __post_init__(self):
+        for name in ("accel_on_table", "levelled", "tilt_corrected"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise TypeError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if self.tilt_corrected and not self.levelled:
+            raise ValueError("tilt_corrected needs levelled=True: the tilt is measured by the levelling accelerometers")
+        check_nonnegative(self.index_noise, "index_noise")
+        idx = as_array(self.index_error, "index_error", ndim=(0, 1))
+        if np.any(np.abs(idx) >= 0.1):
+            raise ValueError(f"index_error must be small table-angle errors in rad (|.| < 0.1 rad), got max "
+                             f"{np.max(np.abs(idx)):.4g}: degrees? convert with fogbook.units.to_si(x, 'deg')")
+        tilt = as_array(self.table_tilt, "table_tilt", ndim=1, shape=(2,))
+        if np.any(np.abs(tilt) >= 0.5):
+            raise ValueError(f"table_tilt must be the table-axis (base_pitch, base_roll) in rad, below 0.5 rad; "
+                             f"got {tilt.tolist()}")
         for name in ("arw", "rrw", "accel_vrw"):
             check_nonnegative(getattr(self, name), name)
         for name in ("ramp", "magnetic_rate", "declination", "latitude_error"):
@@ -447,9 +651,9 @@ class NorthFinderErrors:
 
 
 #: budget terms that are 1-sigma random errors; the others are signed deterministic errors
-RANDOM_TERMS = ("arw", "bias_instability", "rrw", "accel_noise")
+RANDOM_TERMS = ("arw", "bias_instability", "rrw", "accel_noise", "index_noise")
 DETERMINISTIC_TERMS = ("gyro_bias", "ramp", "scale_factor", "misalignment", "magnetic", "base_motion",
-                       "latitude_error", "accel_bias")
+                       "latitude_error", "accel_bias", "index_error", "table_tilt")
 TERMS = RANDOM_TERMS + DETERMINISTIC_TERMS
 
 
@@ -490,7 +694,7 @@ class NorthFinderBudget:
 
 
 def _random_variances(w: np.ndarray, dwells: np.ndarray, gap: float, errors: NorthFinderErrors,
-                      lat: float) -> dict:
+                      lat: float, c_index: np.ndarray) -> dict:
     _, omega_u = _earth_components(lat)
     g = earth.normal_gravity(lat)
     ww = float(np.sum(w * w))
@@ -501,6 +705,7 @@ def _random_variances(w: np.ndarray, dwells: np.ndarray, gap: float, errors: Nor
     if errors.accel_bias_instability_adev is not None:
         acc = acc + _stationary_var(w, dwells, gap, errors.accel_bias_instability_adev)
     out["accel_noise"] = (omega_u / g) ** 2 * acc
+    out["index_noise"] = np.full(dwells.size, errors.index_noise**2 * float(np.sum(c_index**2)))
     return out
 
 
@@ -530,9 +735,65 @@ def _deterministic(w: np.ndarray, pos: np.ndarray, psi: float, lat: float, dwell
         lat_term = math.tan(ang[0, 0]) * math.tan(lat) * errors.latitude_error
     out["latitude_error"] = lat_term
     # a constant accelerometer bias tilts the levelling by a constant: -Omega_U b_a / g on each gyro, cancelled
-    ab = np.asarray(errors.accel_bias, float)[[1] if k == 1 else [0, 1]]
-    out["accel_bias"] = np.sum(w * (-omega_u * ab / earth.normal_gravity(lat))[None, :])
+    # when the accelerometers turn with the table; on the base it is a tilt error fixed in n, the horizontal
+    # rate -(Omega_U / g) b_n with b_n the bias vector in (E, N) (base axes at yaw psi), not cancelled
+    g = earth.normal_gravity(lat)
+    if errors.accel_on_table:
+        ab = np.asarray(errors.accel_bias, float)[[1] if k == 1 else [0, 1]]
+        out["accel_bias"] = np.sum(w * (-omega_u * ab / g)[None, :])
+    else:
+        bx, by = np.asarray(errors.accel_bias, float)
+        b_east, b_north = bx * math.cos(psi) - by * math.sin(psi), bx * math.sin(psi) + by * math.cos(psi)
+        out["accel_bias"] = horizontal(-omega_u * b_east / g, -omega_u * b_north / g)
+    # index error: the exact reading errors of the rotated reading vectors, through w
+    idx = np.broadcast_to(as_array(errors.index_error, "index_error", ndim=(0, 1)), pos.shape) \
+        if np.ndim(errors.index_error) == 0 or np.size(errors.index_error) == pos.size else None
+    if idx is None:
+        raise ValueError(f"index_error must be a scalar or have one entry per position ({pos.size}), got "
+                         f"{np.size(errors.index_error)}")
+    out["index_error"] = np.sum(w * omega_n * (np.sin(ang + idx[:, None]) - np.sin(ang)))
+    out["table_tilt"] = _table_tilt_error(w, pos, psi, lat, errors)
     return {name: np.broadcast_to(np.asarray(v, float), dwells.shape).copy() for name, v in out.items()}
+
+
+def index_weights(positions, heading, latitude, n_gyros: int = 2) -> np.ndarray:
+    """c (P,): delta psi = sum_j c_j delta phi_j for small index errors delta phi_j (rad) (Book §7.2).
+
+    c_j = sum_k w_jk Omega_N cos(psi + phi_j + alpha_k) (:func:`heading_weights`). The c_j sum to 1 (a common
+    index offset is a heading offset); two gyros at P equally spaced positions give c_j = 1/P.
+    """
+    lat = check_latitude(latitude)
+    pos = check_positions(positions)
+    psi = float(earth.check_angles_rad(heading, "heading", limit=4 * math.pi))
+    w = heading_weights(pos, psi, lat, n_gyros)
+    omega_n, _ = _earth_components(lat)
+    return np.sum(w * omega_n * np.cos(psi + pos[:, None] + axis_angles(n_gyros)[None, :]), axis=1)
+
+
+def _table_tilt_error(w: np.ndarray, pos: np.ndarray, psi: float, lat: float, errors: NorthFinderErrors) -> float:
+    """Heading error of a tilted table axis: the exact reading errors through w, against the base frame's yaw.
+
+    C_bn,j = C_nt0 C_z(psi + phi_j) (``table_tilt`` = (base_pitch, base_roll) of C_nt0); the truth is the Euler
+    yaw Psi_0 of C_nt0 C_z(psi), the body at table angle 0. Levelled readings are Omega_N sin(Psi_j + alpha_k)
+    with Psi_j the Euler yaw at position j; raw readings are omega_ie^n . (C_bn,j a_k). Either minus the model
+    Omega_N sin(Psi_0 + phi_j + alpha_k) is the reading error; with ``tilt_corrected`` the levelled error is 0.
+    """
+    tilt = np.asarray(errors.table_tilt, float)
+    if not np.any(tilt) or errors.tilt_corrected:
+        return 0.0
+    alpha = axis_angles(w.shape[1])
+    omega_n, omega_u = _earth_components(lat)
+    c_nt0 = dcm_from_euler([tilt[0], tilt[1], 0.0])
+    c_bn = c_nt0[None] @ dcm_from_euler(np.column_stack([np.zeros(pos.size), np.zeros(pos.size), psi + pos]))
+    psi0 = float(euler_from_dcm(c_nt0 @ dcm_from_euler([0.0, 0.0, psi]))[2])
+    model = omega_n * np.sin(psi0 + pos[:, None] + alpha[None, :])
+    if errors.levelled:
+        yaw = euler_from_dcm(c_bn)[:, 2]
+        reading = omega_n * np.sin(yaw[:, None] + alpha[None, :])
+    else:
+        axes = np.stack([np.cos(alpha), np.sin(alpha), np.zeros(alpha.size)])      # (3, K) in body axes
+        reading = np.einsum("i,jik,kl->jl", np.array([0.0, omega_n, omega_u]), c_bn, axes)
+    return float(np.sum(w * (reading - model)))
 
 
 def error_vs_dwell(positions, heading, latitude, dwells, errors: NorthFinderErrors, *, gap: float = 0.0,
@@ -553,7 +814,8 @@ def error_vs_dwell(positions, heading, latitude, dwells, errors: NorthFinderErro
         raise TypeError(f"errors must be a NorthFinderErrors, got {type(errors).__name__}")
     psi = float(earth.check_angles_rad(heading, "heading", limit=4 * math.pi))
     w = heading_weights(pos, psi, lat, n_gyros)
-    terms = {name: np.sqrt(v) for name, v in _random_variances(w, dw, gap, errors, lat).items()}
+    c_index = np.sum(w * _earth_components(lat)[0] * np.cos(psi + pos[:, None] + axis_angles(n_gyros)[None, :]), axis=1)
+    terms = {name: np.sqrt(v) for name, v in _random_variances(w, dw, gap, errors, lat, c_index).items()}
     terms.update(_deterministic(w, pos, psi, lat, dw, gap, errors))
     total = np.sqrt(sum(terms[name] ** 2 for name in TERMS))
     return NorthFinderBudget(pos, psi, lat, int(n_gyros), dw, gap, terms, total, pos.size * dw + (pos.size - 1) * gap)

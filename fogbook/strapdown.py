@@ -32,32 +32,40 @@ tests/test_strapdown.py measures, on repeated 180 deg turns at 100 Hz, 6.9e-5 m/
 and 3.9e-7 m/s with it, and the order of convergence in T.
 
 :func:`navigate_reference` is the same scheme as a plain per-cycle loop, written as the
-equations above read. With 1 s blocks the two agree to 1e-12 relative (measured 1e-14 rad,
-7e-14 of the speed); with the default 60 s blocks to 2e-11 (the vertical channel, 6e-12 measured;
-3.7e-13 for an 8 g flight in one 60 s block).
+equations above read; tests/test_strapdown.py holds the two equal: to 1e-12 relative with 1 s
+blocks, 2e-11 with the default 60 s blocks, 2e-12 rad for an 8 g flight in one 60 s block (each
+test states what it measured).
 
-Multi-rate implementation. The attitude splits into a body part and a
-navigation-frame part, ``q_bn(k) = Q_n(k)* ⊗ q_bi(k)`` with
-``q_bi(k) = q_bn(0) ⊗ q(phi_1) ⊗ ... ⊗ q(phi_k)`` (attitude relative to the inertial
-frame frozen at n(0)) and ``Q_n(k) = q(zeta_1) ⊗ ... ⊗ q(zeta_k)``. Everything that
-depends only on the IMU data — the sub-sample sums, coning and sculling terms,
-``q(phi)``, the prefix product ``q_bi`` and the specific-force increments in the
-frozen inertial frame — is computed with numpy over all cycles at once. Only the
-coupled velocity/position/frame recursion runs in a loop, over blocks of
-``block_time`` seconds: inside a block the implicit scheme is solved by fixed-point
-(Picard) iteration with vectorised cumulative sums. The iteration converges to the
-same implicit solution a per-cycle loop finds, because the coupling over a block is
-weak: each pass shrinks the change by about max(2 W T_B, |f|/R T_B^2/2, v/R T_B) ~ 1e-2
-(measured 3e-3 for an 8 g, 270 m/s flight and 7e-3 for 32 g, 1500 m/s with 60 s blocks),
-so four to six passes reach the stop tolerance (1e-9 m/s change per pass); a warning
-is raised if twelve do not. The frame-rotation terms are recomputed in full only
-while the iterate moves by more than 1 mm/s and corrected linearly afterwards; the
-frame rotation over a block is summed to third order (:func:`_frame_rotation`).
-The hot path works on contiguous per-component arrays (x, y, z or q0..q3 each (..., m))
-with explicit component arithmetic, and evaluates the Earth model without the input
-checks of :mod:`fogbook.earth` (``pos0`` is validated once in :func:`navigate`).
-Results agree with :func:`navigate_reference` to 3e-13 rad (tests/test_strapdown.py) and
-change by < 1e-6 arcsec and < 1e-7 m when ``block_time`` goes from 1 s to 60 s.
+Multi-rate implementation. The attitude splits into a body part and a navigation-frame part:
+over a block of ``block_time`` seconds starting at node k0, ``q_bn(k) = q(theta_k)* ⊗ X_k`` with
+``X_k = q_bn(k0) ⊗ q(phi_{k0+1}) ⊗ ... ⊗ q(phi_k)`` (the body attitude relative to the frame
+n(k0), frozen) and theta_k the rotation vector of ``q(zeta_{k0+1}) ⊗ ... ⊗ q(zeta_k)`` (how far
+n(k) has turned from n(k0)). What depends only on the IMU data is computed with numpy over all
+cycles or a whole block at once: the coning terms and ``q(phi)``, their running products in chunks
+of 8 or 64 cycles (:func:`_chunked_prefix`, one pass over the data, then the chunk totals), and for
+each block its sculling terms and the specific-force increments in n(k0). Only the coupled
+velocity/position/frame recursion is iterated, block by block: inside a block the implicit
+scheme is solved by fixed-point (Picard) iteration with vectorised cumulative sums
+(:func:`_solve_block`). The first pass takes the frame terms of the block's constant start in
+closed form (:func:`_start_terms`), the next ones in full at the iterate (:func:`_frame_terms`,
+the frame rotation summed to third order by :func:`_frame_rotation`) while it moves by more than
+1 mm/s or 1e-9 rad from the reference, and corrected linearly (:func:`_linear_update`) after
+that. Within a pass the vertical velocity and height are solved together exactly for gravity
+linear in height (the free-air coupling, :func:`_vertical_weights`) and then the east and north
+velocities one after the other (Gauss-Seidel: each Coriolis term uses the components already
+updated), so that the strongest couplings of a block do not slow the iteration; what is left
+shrinks the change by about 1e-4 per pass, and a block typically takes three passes (five for an
+8 g flight); a pass is added while the change (or the change the observed contraction predicts
+for the next pass) exceeds 1e-9 m/s, 1e-12 rad, 1e-6 m, and a warning is raised if twelve do not
+reach it. The iteration converges to the same implicit solution a per-cycle loop finds. The hot
+path works on contiguous per-component arrays (x, y, z or q0..q3 each (..., m)) with explicit
+component arithmetic, evaluates cos and sin of small angles by their series, and evaluates the
+Earth model without the input checks of :mod:`fogbook.earth` (``pos0`` is validated once in
+:func:`navigate`). Changing ``block_time`` from 1 s to 60 s changes the results by < 1e-6 arcsec
+and < 1e-7 m (tests/test_strapdown.py).
+
+Speed: ``benchmarks/bench_strapdown.py`` times :func:`navigate` against a peer library at equal
+cycles; the figures are in the results file it writes, ``benchmarks/results/strapdown.json``.
 """
 from __future__ import annotations
 
@@ -70,7 +78,6 @@ from . import earth
 from .attitude import KINDS, coning_coefficients, rotvec_from_increments
 from .earth import POLE_MARGIN, check_angles_rad, check_enu_latitude
 from .rotation import (
-    dcm_from_quat,
     euler_from_quat,
     quat_conjugate,
     quat_from_euler,
@@ -87,7 +94,7 @@ __all__ = ["NavResult", "NavErrors", "navigate", "navigate_reference", "velocity
 _VERTICAL = ("free", "fixed")
 _INPUTS = ("increment", "rate")
 _MAX_ITER = 12
-_REFRESH = (1e-3, 1e-9, None)   # full re-evaluation of the frame terms while horizontal v / lat move more (m/s, rad)
+_REFRESH = (1e-3, 1e-9)   # full re-evaluation of the frame terms while horizontal v / lat move more (m/s, rad)
 _TOL_V, _TOL_LL, _TOL_H = 1e-9, 1e-12, 1e-6   # Picard stop (m/s, rad, m); remaining error ~1e-3 of these
 
 
@@ -167,26 +174,96 @@ def _doubling(comp: list) -> list:
     return comp
 
 
-def _blocked_prefix_product(comp: list, block: int = 8) -> list:
-    """Inclusive prefix product q_1 ⊗ ... ⊗ q_k of component arrays (..., m), in levels: doubling inside
-    blocks of ``block``, recursion on the block totals.
+def _running(comp: list) -> list:
+    """Inclusive prefix product along axis -2 of component arrays (..., L, n), one row after the other.
 
-    About (log2(block) + 1) * 8/7 full passes instead of log2(m) for plain doubling. The blocks are
-    laid out as (..., block, nb) so that each doubling step works on whole rows of nb block entries.
+    L - 1 row products instead of the log2(L) whole-array passes of :func:`_doubling`: the cheaper
+    choice when the rows are long enough (n in the thousands) for the per-call cost not to count.
+    """
+    for i in range(1, comp[0].shape[-2]):
+        prod = _qmul([c[..., i - 1, :] for c in comp], [c[..., i, :] for c in comp])
+        for c, p in zip(comp, prod):
+            c[..., i, :] = p
+    return comp
+
+
+def _blocked_prefix_product(comp: list, block: int = 8) -> list:
+    """Inclusive prefix product q_1 ⊗ ... ⊗ q_k of component arrays (..., m), in levels: a prefix product
+    inside blocks of ``block`` entries, recursion on the block totals.
+
+    The blocks are laid out as (..., block, nb) so that each step works on whole rows of nb block
+    entries. Inside the blocks the product runs row after row (:func:`_running`, about one pass over
+    the data) when there are many blocks, by doubling (:func:`_doubling`) when there are few; the
+    block totals are combined by one more pass. Long inputs use blocks of 16.
     """
     m = comp[0].shape[-1]
     lead = comp[0].shape[:-1]
     if m <= 4 * block:
         return [c[..., 0] for c in _doubling([np.array(c[..., :, None]) for c in comp])]
+    if m >= 16 * 2048:
+        block = 16
     nb = -(-m // block)
     pad = nb * block - m
     if pad:
         comp = [np.concatenate([c, np.full(lead + (pad,), _unit(j))], axis=-1) for j, c in enumerate(comp)]
-    inner = _doubling([np.ascontiguousarray(np.swapaxes(c.reshape(lead + (nb, block)), -1, -2)) for c in comp])
+    inner = [np.ascontiguousarray(np.swapaxes(c.reshape(lead + (nb, block)), -1, -2)) for c in comp]
+    inner = _running(inner) if nb >= 1024 else _doubling(inner)
     totals = _blocked_prefix_product([c[..., -1, :] for c in inner], block)    # running totals of the blocks
     prev = [np.concatenate([np.full(lead + (1,), _unit(j)), t[..., :-1]], axis=-1) for j, t in enumerate(totals)]
     out = _qmul([p[..., None, :] for p in prev], inner)
     return [np.swapaxes(o, -1, -2).reshape(lead + (nb * block,))[..., :m] for o in out]
+
+
+def _chunked_prefix(phi, chunk: int) -> tuple:
+    """The attitude increments q(phi_r) of all cycles and their running products, in chunks.
+
+    Cycle r belongs to chunk i = r // chunk, at position j = r % chunk; the chunks are laid out as
+    (..., chunk, nb) so that a step over j works on whole rows of nb chunk entries. Returns
+    ``inner`` (4 components (..., chunk, nb)), inner[j, i] = q(phi_{i chunk}) ⊗ ... ⊗ q(phi_r),
+    and ``before`` (4 components (..., nb)), the normalised product of all earlier chunks, so that
+    the attitude after cycle r relative to the start is before[i] ⊗ inner[j, i]. Inside the chunks
+    the product runs row after row when there are many chunks (about one pass over the data, each
+    row's q(phi) formed just before it is used), by doubling (:func:`_doubling`) when there are few.
+    """
+    m = phi[0].shape[-1]
+    lead = phi[0].shape[:-1]
+    nb = -(-m // chunk)
+    pad = nb * chunk - m
+    rows = []
+    for p in phi:
+        if pad:       # zero rotation (identity) after the last cycle
+            p = np.concatenate([p, np.zeros(lead + (pad,))], axis=-1)
+        rows.append(np.ascontiguousarray(np.swapaxes(p.reshape(lead + (nb, chunk)), -1, -2)))
+    if nb >= 1024:
+        inner = [np.empty(lead + (chunk, nb)) for _ in range(4)]
+        for j in range(chunk):
+            q = _quat_from_rotvec([r[..., j, :] for r in rows])
+            if j:
+                q = _qmul([c[..., j - 1, :] for c in inner], q)
+            for c, x in zip(inner, q):
+                c[..., j, :] = x
+    else:
+        inner = _doubling(_quat_from_rotvec(rows))
+    totals = _normalized(_blocked_prefix_product([c[..., -1, :] for c in inner]))
+    before = [np.concatenate([np.full(lead + (1,), _unit(j)), t[..., :-1]], axis=-1) for j, t in enumerate(totals)]
+    return inner, before
+
+
+def _chunk_nodes(inner, before, H, r0: int, r1: int, chunk: int) -> list:
+    """H ⊗ before[i] ⊗ inner[j, i] for the cycles r0..r1-1 in order (components (..., r1 - r0)): with
+    H = A* of the attitude A after cycle r0 - 1 (relative to the start) times the current attitude,
+    the attitude after each cycle of the block carried from the block start."""
+    i0, i1 = r0 // chunk, (r1 - 1) // chunk + 1
+    Y = _qmul(H, [b[..., i0:i1] for b in before])
+    X = _qmul([y[..., None, :] for y in Y], [c[..., :, i0:i1] for c in inner])
+    lead = X[0].shape[:-2]
+    return [np.swapaxes(x, -1, -2).reshape(lead + (-1,))[..., r0 - i0 * chunk:r1 - i0 * chunk] for x in X]
+
+
+def _chunk_node(inner, before, r: int, chunk: int) -> list:
+    """before[i] ⊗ inner[j, i] for the single cycle r (the attitude after it, relative to the start)."""
+    i, j = r // chunk, r % chunk
+    return _qmul([b[..., i:i + 1] for b in before], [c[..., j, i:i + 1] for c in inner])
 
 
 def _normalized(q: list) -> list:
@@ -195,9 +272,22 @@ def _normalized(q: list) -> list:
     return [c / norm for c in q]
 
 
+_SERIES_A2 = 1e-4     # |phi| below 0.01 rad: cos(|phi|/2) and sin(|phi|/2)/|phi| by their series
+
+
 def _quat_from_rotvec(phi) -> list:
-    """Components of q(phi) = [cos(|phi|/2), sin(|phi|/2) phi/|phi|] from components (x, y, z) of phi."""
+    """Components of q(phi) = [cos(|phi|/2), sin(|phi|/2) phi/|phi|] from components (x, y, z) of phi.
+
+    When every |phi| < 0.01 rad (a navigation cycle's rotation, or a 60 s block's frame rotation) the two
+    functions are evaluated by their series in u = |phi|^2/4 to u^3; the first omitted term is below
+    u^4/8! < 1e-22, under the rounding of the trigonometric functions themselves.
+    """
     a2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
+    if a2.size and np.max(a2) < _SERIES_A2:
+        u = 0.25 * a2
+        cos = 1.0 - u * (0.5 - u * (1.0 / 24.0 - u * (1.0 / 720.0)))
+        half = 0.5 - u * (1.0 / 12.0 - u * (1.0 / 240.0 - u * (1.0 / 10080.0)))
+        return [cos, half * phi[0], half * phi[1], half * phi[2]]
     a = np.sqrt(a2)
     small = a2 < 1e-8
     half = np.where(small, 0.5 - a2 / 48.0, np.sin(0.5 * a) / np.where(small, 1.0, a))
@@ -224,9 +314,10 @@ def _weighted(k: np.ndarray, xs: list) -> list:
 
 
 def _sample_sum(xs: list) -> list:
-    """Component sums over the n <= 5 sub-samples ``xs`` (a list of component triples)."""
+    """Component sums over the n <= 5 sub-samples ``xs`` (a list of component triples); for one
+    sample the components themselves (no copy)."""
     if len(xs) == 1:
-        return [c.copy() for c in xs[0]]
+        return list(xs[0])
     out = [a + b for a, b in zip(xs[0], xs[1])]
     for x in xs[2:]:
         for o, c in zip(out, x):
@@ -238,18 +329,22 @@ def _coefficients(n: int, kind: str, previous: bool) -> np.ndarray:
     return np.array([float(c) for c in coning_coefficients(n, kind=kind, previous=previous)])
 
 
-def _compensation(th: list, vv: list, k: np.ndarray) -> tuple:
-    """Coning term (sum k_i dth_i) x dth_last and its sculling dual
-    (sum k_i dth_i) x dV_last + (sum k_i dV_i) x dth_last over the samples (lists of component triples)."""
-    kth = _weighted(k, th)
-    kdv = _weighted(k, vv)
-    s1, s2 = _cross(kth, vv[-1]), _cross(kdv, th[-1])
-    return _cross(kth, th[-1]), [a + b for a, b in zip(s1, s2)]
+def _samples(x, n: int) -> np.ndarray:
+    """(..., N, 3) increments as a contiguous (..., n, 3, m) array: sample i of every cycle, component j."""
+    lead, m = x.shape[:-2], x.shape[-2] // n
+    return np.ascontiguousarray(np.moveaxis(x.reshape(lead + (m, n, 3)), -3, -1))
 
 
-def _cycle_increments(dtheta, dv, n, coning, previous):
+def _sculling(th: list, vv: list, k: np.ndarray) -> list:
+    """The sculling dual of the coning term, (sum k_i dth_i) x dV_last + (sum k_i dV_i) x dth_last."""
+    s1, s2 = _cross(_weighted(k, th), vv[-1]), _cross(_weighted(k, vv), th[-1])
+    return [a + b for a, b in zip(s1, s2)]
+
+
+def _cycle_increments(dtheta, dv, n, coning, previous, rotvec=True, velocity=True, th4=None):
     """Per-cycle rotation vector phi and compensated velocity increment dV' as component lists
-    (three (..., m) arrays each).
+    (three (..., m) arrays each; ``rotvec`` / ``velocity`` False skips one and returns None for it;
+    ``th4`` is ``_samples(dtheta, n)`` when already formed).
 
     The coning term is fogbook.attitude's n-sample algorithm: for ``coning="optimal"`` its
     cross-with-last-sample form ``phi = dth + (sum k_i dth_i) x dth_n`` with
@@ -259,39 +354,49 @@ def _cycle_increments(dtheta, dv, n, coning, previous):
     coefficients in the coning/sculling-dual form (with the previous cycle's samples when
     ``previous``; the first cycle has none and uses the basic form).
     """
-    lead = dtheta.shape[:-2]
-    m = dtheta.shape[-2] // n
+    lead = dv.shape[:-2]
+    m = dv.shape[-2] // n
     # sample i of every cycle, component j: contiguous (..., m) arrays (one transposing copy; the
     # many products below then read a third of the memory strided views would)
-    th4 = np.ascontiguousarray(np.moveaxis(dtheta.reshape(lead + (m, n, 3)), -3, -1))
-    vv4 = np.ascontiguousarray(np.moveaxis(dv.reshape(lead + (m, n, 3)), -3, -1))
+    th4 = _samples(dtheta, n) if th4 is None else th4
     th = [tuple(th4[..., i, j, :] for j in range(3)) for i in range(n)]
-    vv = [tuple(vv4[..., i, j, :] for j in range(3)) for i in range(n)]
     dth = _sample_sum(th)
-    dvc = _sample_sum(vv)
-    rot = _cross(dth, dvc)
-    rot3 = _cross(dth, rot)
-    dV = [dvc[j] + 0.5 * rot[j] + rot3[j] / 6.0 for j in range(3)]
-    if n >= 2:
-        con, scul = _compensation(th, vv, _coefficients(n, coning, False))
-        phi = [dth[j] + con[j] for j in range(3)]
-        for j in range(3):
-            dV[j] += scul[j]
-    else:
-        phi = [c.copy() for c in dth]
-    if previous and m > 1:
-        th2 = [tuple(c[..., :-1] for c in x) for x in th] + [tuple(c[..., 1:] for c in x) for x in th]
-        vv2 = [tuple(c[..., :-1] for c in x) for x in vv] + [tuple(c[..., 1:] for c in x) for x in vv]
-        con2, scul2 = _compensation(th2, vv2, _coefficients(n, coning, True))
-        rot2 = [c[..., 1:] for c in rot]
-        rot2_3 = [c[..., 1:] for c in rot3]
-        for j in range(3):
-            phi[j][..., 1:] = dth[j][..., 1:] + con2[j]
-            dV[j][..., 1:] = dvc[j][..., 1:] + 0.5 * rot2[j] + rot2_3[j] / 6.0 + scul2[j]
+    phi = dV = None
+    if velocity:
+        vv4 = _samples(dv, n)
+        vv = [tuple(vv4[..., i, j, :] for j in range(3)) for i in range(n)]
+        dvc = _sample_sum(vv)
+        rot = _cross(dth, dvc)
+        rot3 = _cross(dth, rot)
+        dV = [dvc[j] + 0.5 * rot[j] + rot3[j] / 6.0 for j in range(3)]
+        if n >= 2:
+            scul = _sculling(th, vv, _coefficients(n, coning, False))
+            for j in range(3):
+                dV[j] += scul[j]
+        if previous and m > 1:
+            th2 = [tuple(c[..., :-1] for c in x) for x in th] + [tuple(c[..., 1:] for c in x) for x in th]
+            vv2 = [tuple(c[..., :-1] for c in x) for x in vv] + [tuple(c[..., 1:] for c in x) for x in vv]
+            scul2 = _sculling(th2, vv2, _coefficients(n, coning, True))
+            for j in range(3):
+                dV[j][..., 1:] = dvc[j][..., 1:] + 0.5 * rot[j][..., 1:] + rot3[j][..., 1:] / 6.0 + scul2[j]
+    if not rotvec:
+        return phi, dV
     if coning != "optimal":
         flat = dtheta.reshape((-1,) + dtheta.shape[-2:])
         phi = np.stack([rotvec_from_increments(f, n, kind=coning, previous=previous) for f in flat])
-        phi = [np.ascontiguousarray(phi[..., j].reshape(lead + (m,))) for j in range(3)]
+        return [np.ascontiguousarray(phi[..., j].reshape(lead + (m,))) for j in range(3)], dV
+    if n >= 2:
+        k = _coefficients(n, coning, False)
+        con = _cross(_weighted(k, th), th[-1])
+        phi = [dth[j] + con[j] for j in range(3)]
+    else:
+        phi = [c.copy() for c in dth] if previous and m > 1 else list(dth)
+    if previous and m > 1:
+        th2 = [tuple(c[..., :-1] for c in x) for x in th] + [tuple(c[..., 1:] for c in x) for x in th]
+        k = _coefficients(n, coning, True)
+        con2 = _cross(_weighted(k, th2), th2[-1])
+        for j in range(3):
+            phi[j][..., 1:] = dth[j][..., 1:] + con2[j]
     return phi, dV
 
 
@@ -303,77 +408,174 @@ def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-def _shifted(x0, x):
-    """Values at nodes k0 .. k1-1 from the block start x0 (...,) and the block's nodes x (..., B)."""
-    return np.concatenate([x0[..., None], x[..., :-1]], axis=-1)
+def _cross_into(a, b, out) -> None:
+    """out[..., j, :] = (a x b)_j for component tuples a, b (out: a (..., 3, n) array or rows of one)."""
+    for j in range(3):
+        p, q = (j + 1) % 3, (j + 2) % 3
+        o = out[j]
+        np.multiply(a[p], b[q], out=o)
+        o -= a[q] * b[p]
+
+
+def _comps(x) -> tuple:
+    """The three component views x[..., j, :] of a stacked (..., 3, n) array."""
+    return x[..., 0, :], x[..., 1, :], x[..., 2, :]
+
+
+def _padded(lead, shape, first=0.0) -> np.ndarray:
+    """An empty (lead + shape[:-1] + (n + 1,)) array whose entry 0 along the last axis is ``first``:
+    entries 1..n hold a block's nodes, entries 0..n-1 the nodes one cycle earlier (views, no copy)."""
+    out = np.empty(lead + shape[:-1] + (shape[-1] + 1,))
+    out[..., 0] = first
+    return out
+
+
+def _sin_cos_near(lat, s0, c0, lat0):
+    """sin and cos of ``lat`` (..., B) from those of the block-start latitude ``lat0`` (..., 1):
+    angle addition with the series of sin and cos of the offset (to its 7th / 6th power) while the
+    offset is below 0.01 rad (a block's latitude change; the first omitted term is < 3e-21), the
+    library functions otherwise."""
+    dl = lat - lat0
+    if np.max(np.abs(dl)) >= 1e-2:
+        return np.sin(lat), np.cos(lat)
+    x = dl * dl
+    cos = 1.0 - x * (0.5 - x * (1.0 / 24.0 - x * (1.0 / 720.0)))
+    sin = dl * (1.0 - x * (1.0 / 6.0 - x * (1.0 / 120.0 - x * (1.0 / 5040.0))))
+    return s0 * cos + c0 * sin, c0 * cos - s0 * sin
 
 
 @dataclass
 class _Frame:
-    """Frame-rate terms of one block evaluated at a reference iterate (see :func:`_slow_terms`)."""
+    """Frame-rate terms of one block evaluated at a reference iterate (see :func:`_frame_terms`).
 
-    dd: list           # specific-force increments in n(k-1) incl. (I - 1/2 [zeta x]), components (..., B)
+    Components are (..., B) arrays, or (..., 1) when the reference is the block's constant start.
+    """
+
+    dd: list           # specific-force increments in n(k-1) incl. (I - 1/2 [zeta x])
     e: list            # the same before the (I - 1/2 [zeta x]) factor
-    theta: tuple       # rotation vector of n(k) relative to n(k0)
+    theta: np.ndarray  # (..., 3, B + 1) rotation vector of n(k) relative to n(k0), entry 0 = 0
     w_cor: tuple       # Coriolis rate 2 w_ie + w_en
-    vm: list           # horizontal mid-point velocity the terms were evaluated with
+    vm: tuple          # horizontal mid-point velocity (E, N) the terms were evaluated with
+    iM: np.ndarray     # 1 / (R_M + h) and 1 / (R_N + h) at the reference height
+    iN: np.ndarray
     R_M: np.ndarray
     R_N: np.ndarray
     cL: np.ndarray
     tL: np.ndarray
     h: np.ndarray
-    g: np.ndarray
+    gamma0: np.ndarray   # normal gravity at the reference latitude: g(h) = gamma0 (1 - k1 h + 3 h^2 / a^2)
+    k1: np.ndarray
+    aM: np.ndarray       # v_N / (R_M + h)^2 and v_E / (R_N + h)^2: the height derivatives of w_en
+    aN: np.ndarray
+    start: tuple = ()  # what :func:`_start_e` needs, for a start reference
 
 
-def _radii_gravity(sL, h):
-    """R_M, R_N and normal gravity from sin L and h: the formulas of :func:`fogbook.earth.radii` and
-    :func:`fogbook.earth.normal_gravity` without their input checks (inputs are validated in
-    :func:`navigate`) and sharing sin L and sqrt(1 - e^2 sin^2 L)."""
+_K2 = 3.0 / earth.A**2
+
+
+def _geometry(vm, sL, cL, h, T) -> tuple:
+    """Radii, gravity terms, transport rate, zeta = w_in T and the Coriolis rate at mid-point values
+    (the formulas of :func:`fogbook.earth.radii`, :func:`fogbook.earth.normal_gravity` and
+    :func:`fogbook.earth.transport_rate_n` without their input checks: inputs are validated in
+    :func:`navigate`). Returns the pieces of a :class:`_Frame` other than the rotated increments."""
+    W = earth.OMEGA_IE
     s2 = sL * sL
     w2 = 1.0 - earth.E2 * s2
     w = np.sqrt(w2)
     R_N = earth.A / w
     R_M = earth.A * (1.0 - earth.E2) / (w2 * w)
     gamma0 = earth.GAMMA_E * (1.0 + earth.SOMIGLIANA_K * s2) / w
-    factor = (1.0 - (2.0 / earth.A) * (1.0 + earth.F + earth.M_RATIO - 2.0 * earth.F * s2) * h
-              + (3.0 / earth.A**2) * h**2)
-    return R_M, R_N, gamma0 * factor
+    k1 = (2.0 / earth.A) * (1.0 + earth.F + earth.M_RATIO - 2.0 * earth.F * s2)
+    iM, iN = 1.0 / (R_M + h), 1.0 / (R_N + h)
+    tL = sL / cL
+    w_en = (-vm[1] * iM, vm[0] * iN, vm[0] * iN * tL)
+    zeta = (w_en[0] * T, (W * cL + w_en[1]) * T, (W * sL + w_en[2]) * T)
+    w_cor = (w_en[0], 2 * W * cL + w_en[1], 2 * W * sL + w_en[2])
+    return dict(w_cor=w_cor, vm=tuple(vm[:2]), iM=iM, iN=iN, R_M=R_M, R_N=R_N, cL=cL, tL=tL, h=h,
+                gamma0=gamma0, k1=k1, aM=vm[1] * iM * iM, aN=vm[0] * iN * iN), zeta
 
 
-def _slow_terms(d, vm, lat, h, T) -> _Frame:
-    """Frame-rate terms of one block at the iterate's mid-point velocity ``vm``, latitude and height.
+def _start_terms(d, v0, sL0, cL0, h0, T) -> _Frame:
+    """Frame-rate terms of a block at its constant start (v0, L0, h0), in closed form.
+
+    zeta is then the same in every cycle, so n(k) is n(k0) turned by theta_k = k zeta exactly, and
+    the rotation into n(k-1) together with the (I - 1/2 [zeta x]) factor is one matrix per cycle,
+    dd_k = (I - gamma_k K + delta_k K^2) d_k with K = [zeta x] and, for j = k - 1 and s = |zeta|^2,
+    a = 1 - j^2 s/6, b = 1/2 - j^2 s/24 (the series of :func:`_frame_terms`), gamma = j a + 1/2 - j^2 b s/2,
+    delta = j^2 b + j a/2 (K^3 = -s K); K^2 d = zeta (zeta . d) - s d. The rotated increments e
+    without the (I - 1/2 [zeta x]) factor, needed only for a linear update about this start, are
+    formed when first asked for (:func:`_start_e`).
+    """
+    B = d.shape[-1]
+    geo, z = _geometry(v0[:2], sL0, cL0, h0, T)
+    s = z[0] * z[0] + z[1] * z[1] + z[2] * z[2]
+    j, j2, k = _counts(B)
+    j2s = j2 * s
+    ja = j * (1.0 - j2s / 6.0)
+    j2b = j2 * (0.5 - j2s / 24.0)
+    gam = ja + 0.5 - 0.5 * j2b * s
+    dlt = j2b + 0.5 * ja
+    dc = _comps(d)
+    zxd = _cross(z, dc)
+    zd = z[0] * dc[0] + z[1] * dc[1] + z[2] * dc[2]
+    dzd = dlt * zd
+    mu = 1.0 - dlt * s
+    dd = [mu * dc[i] - gam * zxd[i] + dzd * z[i] for i in range(3)]
+    theta = np.empty(d.shape[:-2] + (3, B + 1))
+    for i in range(3):
+        np.multiply(k, z[i], out=theta[..., i, :])
+    fr = _Frame(dd, None, theta, **geo)
+    fr.start = (dc, z, s, ja, j2b, zxd, zd)
+    return fr
+
+
+_COUNTS: dict = {}
+
+
+def _counts(B: int) -> tuple:
+    """j = 0..B-1, j^2 and k = 0..B as floats (kept for the block length last asked for)."""
+    if B not in _COUNTS:
+        _COUNTS.clear()
+        j = np.arange(B + 1, dtype=float)
+        _COUNTS[B] = (j[:-1], j[:-1] * j[:-1], j)
+    return _COUNTS[B]
+
+
+def _start_e(fr: _Frame) -> list:
+    """e = C(theta_{k-1})^T d of a start reference (:func:`_start_terms`): d - j a K d + j^2 b K^2 d."""
+    dc, z, s, ja, j2b, zxd, zd = fr.start
+    zd = j2b * zd
+    nu = 1.0 - j2b * s
+    return [nu * dc[i] - ja * zxd[i] + zd * z[i] for i in range(3)]
+
+
+def _frame_terms(d, vm, sL, cL, h, T) -> _Frame:
+    """Frame-rate terms of one block at the iterate's mid-point velocity ``vm``, latitude (sin, cos)
+    and height.
 
     Rotates the specific-force increments into n(k-1) (with the (I - 1/2 [zeta x]) factor),
     forms theta (n(k) relative to n(k0)) and the Coriolis rate, and keeps the
     latitude-dependent geometry (R_M, R_N, cos L, tan L) and gravity at the reference heights,
     so that each iteration can re-evaluate gravity (linear in height) and the radii + h cheaply.
     """
-    W = earth.OMEGA_IE
-    shape = d[0].shape      # vm, lat, h may be (..., 1) (constant over the block) or (..., B)
-    sL, cL = np.sin(lat), np.cos(lat)
-    R_M, R_N, g = _radii_gravity(sL, h)
-    RMh, RNh = R_M + h, R_N + h
-    tL = sL / cL
-    w_en = (-vm[1] / RMh, vm[0] / RNh, vm[0] * tL / RNh)
-    zeta = (w_en[0] * T, (W * cL + w_en[1]) * T, (W * sL + w_en[2]) * T)
-    w_cor = (w_en[0], 2 * W * cL + w_en[1], 2 * W * sL + w_en[2])
-    zeta = tuple(np.broadcast_to(z, shape) for z in zeta)
-    Z = [np.cumsum(z, axis=-1) for z in zeta]
-    theta = _frame_rotation(Z, zeta)
-    th_prev = [_shifted(np.zeros(shape[:-1]), theta[j]) for j in range(3)]
+    geo, zeta = _geometry(vm, sL, cL, h, T)
+    theta = _frame_rotation(zeta)
+    th_prev = _comps(theta[..., :-1])
+    dc = _comps(d)
     # C(theta_prev)^T d (into n(k-1)), small-angle Rodrigues with series coefficients
     t2 = th_prev[0] ** 2 + th_prev[1] ** 2 + th_prev[2] ** 2
-    c1 = _cross(th_prev, d)
+    c1 = _cross(th_prev, dc)
     c2 = _cross(th_prev, c1)
     a, b = 1.0 - t2 / 6.0, 0.5 - t2 / 24.0
-    e = [d[j] - a * c1[j] + b * c2[j] for j in range(3)]
+    e = [dc[j] - a * c1[j] + b * c2[j] for j in range(3)]
     c3 = _cross(zeta, e)
     dd = [e[j] - 0.5 * c3[j] for j in range(3)]
-    return _Frame(dd, e, theta, w_cor, vm[:2], R_M, R_N, cL, tL, h, g)
+    return _Frame(dd, e, theta, **geo)
 
 
-def _frame_rotation(Z, zeta) -> tuple:
-    """Rotation vector theta_k of q(zeta_1) ⊗ ... ⊗ q(zeta_k) for small zeta_k (components (..., B)).
+def _frame_rotation(zeta) -> np.ndarray:
+    """Rotation vector theta_k of q(zeta_1) ⊗ ... ⊗ q(zeta_k) for small zeta_k (components (..., B)),
+    returned as a (..., 3, B + 1) array with theta_0 = 0 first.
 
     Right-multiplying by q(zeta) adds J^-1(theta) zeta with J^-1(theta) = I + 1/2 [theta x]
     + 1/12 [theta x]^2 + O(theta^4), so theta_k = sum_i (zeta_i + 1/2 theta_{i-1} x zeta_i
@@ -383,85 +585,170 @@ def _frame_rotation(Z, zeta) -> tuple:
     pass alone differed from a per-cycle loop by 6e-10 rad in an 8 g, 270 m/s flight at 60 deg
     latitude, where the frame's rotation axis swings during a block; both passes: 4e-13 rad.
     """
-    shape = zeta[0].shape
-    prev = [Z[j] - zeta[j] for j in range(3)]
+    lead, B = zeta[0].shape[:-1], zeta[0].shape[-1]
+    Z = _padded(lead, (3, B))
+    for j in range(3):
+        np.cumsum(zeta[j], axis=-1, out=Z[..., j, 1:])
+    half = _padded(lead, (3, B))
+    _cross_into(_comps(Z[..., :-1]), zeta, _comps(half[..., 1:]))
+    np.cumsum(half, axis=-1, out=half)
+    half *= 0.5
+    prev = _comps(np.add(Z[..., :-1], half[..., :-1], out=half[..., :-1]))    # theta_{k-1} to O(theta^3)
     c1 = _cross(prev, zeta)
-    theta = [Z[j] + 0.5 * np.cumsum(c1[j], axis=-1) for j in range(3)]
-    prev = [_shifted(np.zeros(shape[:-1]), theta[j]) for j in range(3)]
-    c1 = _cross(prev, zeta)
-    c2 = _cross(prev, c1)
-    return tuple(np.cumsum(zeta[j] + 0.5 * c1[j] + c2[j] / 12.0, axis=-1) for j in range(3))
+    out = _padded(lead, (3, B))
+    rows = _comps(out[..., 1:])
+    _cross_into(prev, c1, rows)
+    for r, z, c in zip(rows, zeta, c1):
+        r *= 1.0 / 12.0
+        r += z
+        r += 0.5 * c
+    return np.cumsum(out, axis=-1, out=out)
 
 
-def _linear_update(fr: _Frame, vm_h, T) -> tuple[list, tuple, tuple]:
-    """Frame terms for a horizontal mid-point velocity ``vm_h`` close to the reference one.
+def _linear_update(fr: _Frame, vm, hm, T) -> tuple[list, np.ndarray, tuple]:
+    """Frame terms for a mid-point velocity ``vm`` and height ``hm`` close to the reference ones.
 
-    w_en is linear in v, so dzeta = dw_en T exactly; theta and the rotated increments are
+    w_en is linear in v, so dzeta = dw_en T exactly in the velocity (and to first order in the
+    height, whose relative effect is (dh / R)^2 after that); theta and the rotated increments are
     corrected to first order (dtheta x e), leaving terms of order |theta| |dtheta| — below
     1e-11 rad per block for the velocity changes this is used for (< _REFRESH[0]).
     """
-    dvE, dvN = vm_h[0] - fr.vm[0], vm_h[1] - fr.vm[1]
-    RMh, RNh = fr.R_M + fr.h, fr.R_N + fr.h
-    dw = (-dvN / RMh, dvE / RNh, dvE * fr.tL / RNh)
+    dvE, dvN = vm[0] - fr.vm[0], vm[1] - fr.vm[1]
+    dh = hm - fr.h
+    dwN = dvE * fr.iN - fr.aN * dh
+    dw = (fr.aM * dh - dvN * fr.iM, dwN, dwN * fr.tL)
     dz = [x * T for x in dw]
-    dth = [np.cumsum(x, axis=-1) for x in dz]
-    dth_prev = [_shifted(np.zeros(x.shape[:-1]), x) for x in dth]
-    c1 = _cross(dth_prev, fr.e)
+    lead, B = dz[0].shape[:-1], dz[0].shape[-1]
+    dth = _padded(lead, (3, B))
+    for j in range(3):
+        np.cumsum(dz[j], axis=-1, out=dth[..., j, 1:])
+    prev = _comps(dth[..., :-1])
+    c1 = _cross(prev, fr.e)
     c2 = _cross(dz, fr.e)
     dd = [fr.dd[j] - c1[j] - 0.5 * c2[j] for j in range(3)]
-    theta = tuple(fr.theta[j] + dth[j] for j in range(3))
     w_cor = tuple(fr.w_cor[j] + dw[j] for j in range(3))
-    return dd, theta, w_cor
+    return dd, dth, w_cor
 
 
-def _solve_block(d_in, v0, p0, T, fixed):
-    """Solve one block of the implicit trapezoidal recursion by Picard iteration.
+def _vertical_weights(g1, T, B):
+    """Modal weights of the vertical channel's trapezoidal recursion with gravity linear in height.
 
-    d_in : components (x, y, z, each (..., B)) of the specific-force increments expressed in the
-    frame n(k0) (block start); v0, p0 : (..., 3) velocity and position at the block start.
-    Returns the components of v, p at the block's nodes and of theta, the rotation vector of
-    n(k) relative to n(k0) (lists of three (..., B) arrays). The
-    frame-rate terms (:func:`_slow_terms`) are re-evaluated in full while the horizontal
-    velocity or the latitude of the iterate move by more than _REFRESH, and corrected linearly
-    in the velocity change (:func:`_linear_update`) after that; Coriolis, gravity (linear in
-    height about the reference) and the position rates are updated in every iteration.
+    With g(h) ~ g(h^) + g' (h - h^) (g' < 0) the cycle equations
+    u_k = u_{k-1} + a_k + c h_m,k (c = -g' T, h_m the mid-point height) and
+    h_k = h_{k-1} + T (u_k + u_{k-1}) / 2 are a linear recursion with constant coefficients; with
+    w = sqrt(-g') and r = w T / 2 its modes p = u + w h and q = u - w h obey
+    p_k = l p_{k-1} + a_k / (1 - r), q_k = q_{k-1} / l + a_k / (1 + r), l = (1 + r) / (1 - r),
+    solved by sums: p_k = l^k (p_0 + sum_i l^-i a_i / (1 - r)). Returns w and, over k = 0..B,
+    l^k, l^-k / (1 - r) and l^k / (1 + r) (the last two from k = 1 are the weights of a_k).
     """
-    d = d_in
-    shape = d[0].shape
-    v = [np.broadcast_to(v0[..., j, None], shape) for j in range(3)]
-    p = [np.broadcast_to(p0[..., j, None], shape) for j in range(3)]
-    # free-air gradient at the block start (varies by < 1e-3 over the globe, far less in a block)
-    s0 = np.sin(p0[..., 0, None])
-    dg_dh = _radii_gravity(s0, p0[..., 2, None] + 0.5)[2] - _radii_gravity(s0, p0[..., 2, None] - 0.5)[2]
-    fr, v_ref, p_ref, v_lin = None, None, None, None
-    vm, h = list(v), p[2]                      # interval mid-points of the iterate
+    w = np.sqrt(-g1)
+    r = 0.5 * T * w
+    k = np.arange(B + 1, dtype=float)
+    up = np.exp(k * np.log((1.0 + r) / (1.0 - r)))
+    return w, up, 1.0 / (up * (1.0 - r)), up / (1.0 + r)
+
+
+def _solve_block(d, v0, p0, T, fixed):
+    """Solve one block of the implicit trapezoidal recursion by (preconditioned) Picard iteration.
+
+    d : (..., 3, B) specific-force increments expressed in the frame n(k0) (block start);
+    v0, p0 : (..., 3) velocity and position at the block start.
+    Returns V (..., 3, B + 1) (velocity at the block start and its B nodes), the latitude, longitude
+    and height at the B nodes, and theta (..., 3, B + 1), the rotation vector of n(k) relative to n(k0).
+
+    Each pass takes the frame-rate terms from the previous iterate: for the first pass those of the
+    constant start in closed form (:func:`_start_terms`), then in full (:func:`_frame_terms`) while
+    the horizontal velocity or the latitude of the iterate move by more than _REFRESH from the
+    reference, and corrected linearly in the change (:func:`_linear_update`) after that. Within a
+    pass the vertical velocity and height are solved first, together and exactly for gravity linear
+    in height about the previous iterate (:func:`_vertical_weights`), then the east and north
+    velocities are summed one after the other (Gauss-Seidel: the Coriolis term of each uses the
+    components already updated), so that the Earth-rate and free-air couplings, the strongest in a
+    block, do not slow the iteration. Latitude and longitude, which feed back only through the
+    slowly varying frame terms, are summed when a full re-evaluation needs them and at the end;
+    their moves are bounded by those of the north velocity (by v_N itself from the constant start),
+    and the iterate's moves from the reference by the sum of the passes' changes. Arrays are padded
+    with the block start first (:func:`_padded`), so that the values one cycle earlier are views.
+    """
+    lead, B = d.shape[:-2], d.shape[-1]
+    L0, lon0, h0 = (p0[..., j, None] for j in range(3))
+    v0c = [v0[..., j, None] for j in range(3)]
+    sL0, cL0 = np.sin(L0), np.cos(L0)
+    fr = _start_terms(d, v0c, sL0, cL0, h0, T)
+    dd, w_cor, dth = fr.dd, fr.w_cor, None
+    V, V_old = _padded(lead, (3, B)), _padded(lead, (3, B))
+    V[..., :, 0] = v0
+    V_old[..., :, 0] = v0
+    V_old[..., :, 1:] = v0[..., None]
+    H = _padded(lead, (B,), h0[..., 0])
+    if fixed:
+        H[..., 1:] = h0
+        V[..., 2, :] = 0.0
+        V_old[..., 2, :] = 0.0
+    else:
+        g1 = fr.gamma0 * (2.0 * _K2 * h0 - fr.k1)               # dg/dh at the block start
+        w, up, wp, wq = _vertical_weights(g1, T, B)
+        up_half, down_half, inv_w = 0.5 * up, 0.5 / up, 1.0 / w
+        pq = _padded(lead, (2, B))
+        pq0, pq1 = pq[..., 0, :], pq[..., 1, :]
+    vm = v0c                                   # interval mid-points of the iterate
+    hm = np.broadcast_to(h0, lead + (B,))
+    gfr = wT_of = None
+    Lm = None
+    moved_v = moved_l = 0.0                    # bounds on the iterate's move from the reference
     last = np.inf
-    for _ in range(_MAX_ITER):
-        if fr is None:
-            # the starting iterate is constant over the block: evaluate the geometry once per run
-            # (broadcast, so every entry equals the full-array evaluation)
-            fr = _slow_terms(d, [v0[..., j, None] for j in range(3)], p0[..., 0, None], p0[..., 2, None], T)
-            dd, theta, w_cor = fr.dd, fr.theta, fr.w_cor
-            v_ref, p_ref, v_lin = v, p, v
-        elif _moved(v, p, v_ref, p_ref, _REFRESH):
-            fr = _slow_terms(d, vm, 0.5 * (p[0] + _shifted(p0[..., 0], p[0])), h, T)
-            dd, theta, w_cor = fr.dd, fr.theta, fr.w_cor
-            v_ref, p_ref, v_lin = v, p, v
-        elif _moved(v, p, v_lin, p, (_TOL_V, np.inf, None)):
-            dd, theta, w_cor = _linear_update(fr, vm, T)
-            v_lin = v
-        cor = _cross(w_cor, vm)
-        acc = [dd[j] - cor[j] * T for j in range(3)]
-        acc[2] = np.zeros(shape) if fixed else acc[2] - (fr.g + dg_dh * (h - fr.h)) * T
-        v_new = [v0[..., j, None] + np.cumsum(acc[j], axis=-1) for j in range(3)]
-        # position from the updated velocity (Gauss-Seidel)
-        vm = [0.5 * (v_new[j] + _shifted(v0[..., j], v_new[j])) for j in range(3)]
-        p_new = [p0[..., 0, None] + np.cumsum(vm[1] / (fr.R_M + h), axis=-1) * T,
-                 p0[..., 1, None] + np.cumsum(vm[0] / ((fr.R_N + h) * fr.cL), axis=-1) * T,
-                 p0[..., 2, None] + np.cumsum(vm[2], axis=-1) * T]
-        change = _change(v_new, p_new, v, p)
-        v, p = v_new, p_new
-        h = 0.5 * (p[2] + _shifted(p0[..., 2], p[2]))
+    R_min = earth.A * (1.0 - earth.E2) - 2e4   # below R_M + h anywhere a navigation is valid
+    for it in range(_MAX_ITER):
+        if it > 0:
+            if moved_v > _REFRESH[0] or moved_l > _REFRESH[1]:
+                Lm = _mid_latitude(vm[1], fr, hm, L0, T)
+                fr = _frame_terms(d, vm, *_sin_cos_near(Lm, sL0, cL0, L0), hm, T)
+                dd, w_cor, dth = fr.dd, fr.w_cor, None
+                moved_v = moved_l = 0.0
+            else:
+                if fr.e is None:
+                    fr.e = _start_e(fr)
+                dd, dth, w_cor = _linear_update(fr, vm, hm, T)
+            V, V_old = V_old, V
+        if w_cor is not wT_of:
+            wT_of, wT = w_cor, [x * T for x in w_cor]
+        vm = list(vm)
+        if not fixed:
+            # vertical velocity and height first (the free vertical channel moves most), solved together
+            # exactly for gravity linear about the previous iterate's heights hm
+            if gfr is not fr:      # (g(h) - g1 h) T = gT0 - h (gT1 - gT2 h), exact in h for the frame's latitude
+                gfr, gT0, gT1, gT2 = fr, fr.gamma0 * T, (fr.gamma0 * fr.k1 + g1) * T, fr.gamma0 * (_K2 * T)
+            acc = dd[2] - (wT[0] * vm[1] - wT[1] * vm[0])
+            acc -= gT0 - hm * (gT1 - gT2 * hm)
+            pq0[..., 0] = V[..., 2, 0] + w[..., 0] * h0[..., 0]
+            pq1[..., 0] = V[..., 2, 0] - w[..., 0] * h0[..., 0]
+            np.multiply(acc, wp[..., 1:], out=pq0[..., 1:])
+            np.multiply(acc, wq[..., 1:], out=pq1[..., 1:])
+            np.cumsum(pq, axis=-1, out=pq)
+            p, q = pq0 * up_half, pq1 * down_half           # halves of the modes
+            np.add(p, q, out=V[..., 2, :])
+            np.subtract(p[..., 1:], q[..., 1:], out=H[..., 1:])
+            H[..., 1:] *= inv_w
+            vm[2] = 0.5 * (V[..., 2, 1:] + V[..., 2, :-1])
+            hm_new = 0.5 * (H[..., 1:] + H[..., :-1])
+        else:
+            hm_new = hm
+        for j in (0, 1):      # then east, then north with the new east velocity (Gauss-Seidel)
+            x = V[..., j, :]
+            a, b = (j + 1) % 3, (j + 2) % 3
+            np.subtract(dd[j], wT[a] * vm[b] - wT[b] * vm[a], out=x[..., 1:])
+            np.cumsum(x, axis=-1, out=x)
+            vm[j] = 0.5 * (x[..., 1:] + x[..., :-1])
+        diff = np.subtract(V[..., 1:], V_old[..., 1:])
+        dv = np.maximum(np.max(diff, axis=-1), -np.min(diff, axis=-1))
+        dv = np.max(dv.reshape(-1, 3), axis=0)
+        dh = float(np.max(np.abs(hm_new - hm))) if not fixed else 0.0
+        hm = hm_new
+        # the latitude moves with v_N itself from the constant start iterate, with the change of v_N after
+        dl = float(np.max(np.abs(vm[1])) if it == 0 else dv[1]) * B * T / R_min
+        change = max(float(np.max(dv)) / _TOL_V, dl / _TOL_LL, dh / _TOL_H)
+        moved_v += float(max(dv[0], dv[1]))
+        moved_l += dl
         # stop when the change is below tolerance, or when the observed contraction predicts that
         # the next one would be (linear convergence: next ~ change^2 / previous change)
         if change < 1.0 or (change < 1e3 and change * change < last):
@@ -470,24 +757,20 @@ def _solve_block(d_in, v0, p0, T, fixed):
     else:
         warnings.warn(f"strapdown block iteration stopped after {_MAX_ITER} passes {change:.1f} tolerances from "
                       "convergence; use a shorter block_time", RuntimeWarning, stacklevel=3)
-    return v, p, theta
+    L = L0 + np.cumsum(vm[1] / (fr.R_M + hm), axis=-1) * T
+    lon = lon0 + np.cumsum(vm[0] / ((fr.R_N + hm) * fr.cL), axis=-1) * T
+    return V, (L, lon, H[..., 1:]), fr.theta if dth is None else fr.theta + dth
 
 
-def _change(v, p, v_old, p_old) -> float:
-    """Largest change between two iterates in units of the stop tolerances (_TOL_V, _TOL_LL, _TOL_H)."""
-    dv = max(np.max(np.abs(v[j] - v_old[j])) for j in range(3)) / _TOL_V
-    dl = max(np.max(np.abs(p[j] - p_old[j])) for j in range(2)) / _TOL_LL
-    dh = np.max(np.abs(p[2] - p_old[2])) / _TOL_H
-    return float(max(dv, dl, dh))
+def _mid_latitude(vmN, fr, hm, L0, T):
+    """Mid-point latitudes of the iterate, (L_k + L_{k-1}) / 2, from its north velocity."""
+    L = L0 + np.cumsum(vmN / (fr.R_M + hm), axis=-1) * T
+    return L - 0.5 * (L - np.concatenate([L0, L[..., :-1]], axis=-1))
 
 
-def _moved(v, p, v_ref, p_ref, tol) -> bool:
-    """True if (v, p) differs from (v_ref, p_ref) by more than tol = (m/s, rad, m); tol[i] None skips."""
-    tv, tl, th = tol
-    n_v = 3 if th is not None else 2          # refresh test: horizontal velocity only
-    return (max(np.max(np.abs(v[j] - v_ref[j])) for j in range(n_v)) > tv
-            or max(np.max(np.abs(p[j] - p_ref[j])) for j in range(2)) > tl
-            or (th is not None and np.max(np.abs(p[2] - p_ref[2])) > th))
+def _check_block_pole(L) -> None:
+    if np.any(np.abs(L) >= np.pi / 2 - POLE_MARGIN):
+        raise ValueError("pos: the trajectory reached a pole, where the ENU navigation frame is singular")
 
 
 def navigate(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str = "increment", n_samples: int = 2,
@@ -540,49 +823,53 @@ def navigate(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str = "incremen
     q0, v0, p0 = _initial_state(att0, vel0, pos0, lead)
     T = n * dt
     m = N // n
-    phi, dV = _cycle_increments(dtheta, dv, n, coning, previous)
-    # inertial (frozen n(0)) attitude for all nodes and specific-force increments in that frame
-    qphi = _quat_from_rotvec(phi)
-    q_bi = _normalized(_blocked_prefix_product(
-        [np.concatenate([q0[..., j, None], qphi[j]], axis=-1) for j in range(4)]))
-    dv_i = _rotate([c[..., :-1] for c in q_bi], dV)
-    vel = np.empty(lead + (m + 1, 3))
-    pos = np.empty(lead + (m + 1, 3))
-    theta = [np.empty(lead + (m,)) for _ in range(3)]   # n(k) relative to the frame of its block start
-    vel[..., 0, :], pos[..., 0, :] = v0, p0
     fixed = vertical == "fixed"
     if fixed:
-        vel[..., 0, 2] = 0.0
+        v0[..., 2] = 0.0
+    # attitude increments of all cycles and their products in chunks (relative to the start)
+    chunk = 64 if m >= 64 * 1024 else 8
+    th4 = _samples(dtheta, n)
+    inner, before = _chunked_prefix(_cycle_increments(dtheta, dv, n, coning, previous, velocity=False, th4=th4)[0],
+                                    chunk)
+    vel = np.empty(lead + (m + 1, 3))
+    pos = np.empty(lead + (m + 1, 3))
+    q_bn = np.empty(lead + (m + 1, 4))
+    vel[..., 0, :], pos[..., 0, :] = v0, p0
+    q_start = [q0[..., j, None] * np.where(q0[..., :1] < 0, -1.0, 1.0) for j in range(4)]
+    for j in range(4):
+        q_bn[..., 0, j] = q_start[j][..., 0]
+    A_start = [np.full(lead + (1,), _unit(j)) for j in range(4)]   # inertial attitude change up to the block start
     B = max(1, int(round(block_time / T)))
-    starts = np.arange(0, m, B)
-    Q_start = np.empty(lead + (starts.size, 4))  # Q_n at each block start
-    Qk0 = np.broadcast_to(np.array([1.0, 0.0, 0.0, 0.0]), lead + (4,))
-    for ib, k0 in enumerate(starts):
+    vk, pk = v0, p0
+    for k0 in range(0, m, B):
         k1 = min(m, k0 + B)
-        Q_start[..., ib, :] = Qk0
-        C0 = dcm_from_quat(quat_conjugate(Qk0))
-        x = [c[..., k0:k1] for c in dv_i]
-        d_in = tuple(C0[..., i, 0, None] * x[0] + C0[..., i, 1, None] * x[1] + C0[..., i, 2, None] * x[2]
-                     for i in range(3))
-        v_b, p_b, th_b = _solve_block(d_in, vel[..., k0, :], pos[..., k0, :], T, fixed)
+        # X: body attitude relative to the block-start frame n(k0) at nodes k0..k1 (X_k0 = q_bn(k0))
+        H = _qmul(q_start, [A_start[0]] + [-c for c in A_start[1:]])
+        X = [np.concatenate([a, x], axis=-1) for a, x in zip(q_start, _chunk_nodes(inner, before, H, k0, k1, chunk))]
+        first = k0 - 1 if previous and k0 > 0 else k0      # the previous cycle's samples, for its sculling term
+        dV = _cycle_increments(None, dv[..., first * n:k1 * n, :], n, coning, previous, rotvec=False,
+                               th4=th4[..., first:k1])[1]
+        if first < k0:
+            dV = [c[..., 1:] for c in dV]
+        d_in = np.empty(lead + (3, k1 - k0))
+        for i, c in enumerate(_rotate([c[..., :-1] for c in X], dV)):
+            d_in[..., i, :] = c
+        V, P, theta = _solve_block(d_in, vk, pk, T, fixed)
         if fixed:
-            p_b[2] = np.broadcast_to(p0[..., None, 2], p_b[2].shape)
-        if np.any(np.abs(p_b[0]) >= np.pi / 2 - POLE_MARGIN):
-            raise ValueError("pos: the trajectory reached a pole, where the ENU navigation frame is singular")
+            P = (P[0], P[1], np.broadcast_to(p0[..., 2, None], P[0].shape))
+        _check_block_pole(P[0])
         for j in range(3):
-            vel[..., k0 + 1:k1 + 1, j] = v_b[j]
-            pos[..., k0 + 1:k1 + 1, j] = p_b[j]
-            theta[j][..., k0:k1] = th_b[j]
-        Qk0 = np.stack(_qmul([Qk0[..., j] for j in range(4)], _quat_from_rotvec([c[..., -1] for c in th_b])),
-                       axis=-1)
-        Qk0 = Qk0 / np.linalg.norm(Qk0, axis=-1, keepdims=True)
-    block_of = np.arange(m) // B
-    qn = _qmul([Q_start[..., block_of, j] for j in range(4)], _quat_from_rotvec(theta))
-    qn_conj = [np.concatenate([np.full(lead + (1,), _unit(j)), c if j == 0 else -c], axis=-1)
-               for j, c in enumerate(qn)]
-    q_bn = _normalized(_qmul(qn_conj, q_bi))
-    sign = np.where(q_bn[0] < 0, -1.0, 1.0)
-    q_bn = np.stack([c * sign for c in q_bn], axis=-1)
+            vel[..., k0 + 1:k1 + 1, j] = V[..., j, 1:]
+            pos[..., k0 + 1:k1 + 1, j] = P[j]
+        vk, pk = vel[..., k1, :], pos[..., k1, :]
+        # attitude at the block's nodes: q_bn = (Q_n(k0) ⊗ q(theta_k))* ⊗ q_bi = q(theta_k)* ⊗ X
+        qt = _quat_from_rotvec(_comps(theta[..., 1:]))
+        qb = _normalized(_qmul([qt[0]] + [-c for c in qt[1:]], [c[..., 1:] for c in X]))
+        sign = np.where(qb[0] < 0, -1.0, 1.0)
+        for j in range(4):
+            np.multiply(qb[j], sign, out=q_bn[..., k0 + 1:k1 + 1, j])
+        q_start = [q_bn[..., k1, j, None] for j in range(4)]
+        A_start = _chunk_node(inner, before, k1 - 1, chunk)
     t = t0 + T * np.arange(m + 1)
     return NavResult(t=t, q_bn=q_bn, vel_n=vel, pos=pos, n_samples=n)
 

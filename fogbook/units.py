@@ -51,7 +51,7 @@ __all__ = [
     "DEG", "ARCMIN", "ARCSEC", "DEG_PER_S", "DEG_PER_H", "DEG_PER_SQRT_H", "DEG_PER_H_PER_SQRT_HZ",
     "DEG_PER_H_PER_SQRT_H", "DEG_PER_H2", "G0", "MG", "UG", "UG_PER_SQRT_HZ", "M_PER_S_PER_SQRT_H",
     "UG_PER_SQRT_H", "UG_PER_H",
-    "PPM", "HOUR", "MINUTE", "EARTH_RATE", "UNITS", "to_si", "from_si",
+    "PPM", "HOUR", "MINUTE", "EARTH_RATE", "UNITS", "UNIT_ALIASES", "canonical_unit", "to_si", "from_si",
     "deg_to_rad", "rad_to_deg", "arcsec_to_rad", "rad_to_arcsec", "dph_to_rps", "rps_to_dph",
 ]
 
@@ -102,6 +102,41 @@ UNITS: dict[str, float] = {
     "min": MINUTE,
     "h": HOUR,
 }
+
+
+#: other spellings of the rate and specific-force units, as data files and loggers write them
+#: (looked up after lower-casing and removing spaces; see :func:`canonical_unit`)
+UNIT_ALIASES: dict[str, str] = {
+    "dps": "deg/s", "deg/sec": "deg/s", "degs/s": "deg/s", "degree/s": "deg/s", "degrees/s": "deg/s",
+    "degps": "deg/s", "°/s": "deg/s", "º/s": "deg/s", "d/s": "deg/s", "deg.s-1": "deg/s", "deg*s^-1": "deg/s",
+    "dph": "deg/h", "deg/hr": "deg/h", "deg/hour": "deg/h", "°/h": "deg/h", "º/h": "deg/h", "°/hr": "deg/h",
+    "rad/sec": "rad/s", "rads/s": "rad/s", "rad.s-1": "rad/s",
+    "m/s2": "m/s^2", "m/s**2": "m/s^2", "m/s²": "m/s^2", "m/sec^2": "m/s^2", "m/sec2": "m/s^2",
+    "mps2": "m/s^2", "m.s-2": "m/s^2",
+    "milli-g": "mg", "millig": "mg", "µg": "ug", "μg": "ug", "micro-g": "ug", "microg": "ug",
+    "sec": "s", "second": "s", "seconds": "s",
+}
+
+
+def canonical_unit(unit: str, name: str = "unit") -> str:
+    """fogbook's spelling of ``unit``: itself when :data:`UNITS` has it, else its alias ("dps" -> "deg/s").
+
+    Aliases (:data:`UNIT_ALIASES`) are matched after lower-casing and removing spaces, so "deg/sec",
+    "°/s" and "DPS" are all "deg/s"; "mg", "ug" and "g" are kept as written (case matters for g).
+    An unknown unit is a ``ValueError`` naming ``name`` and the known units.
+    """
+    if not isinstance(unit, str):
+        raise TypeError(f"{name} must be a string such as 'deg/s', got {type(unit).__name__}")
+    if unit in UNITS:
+        return unit
+    key = unit.strip().replace(" ", "").lower()
+    if key in UNIT_ALIASES:
+        return UNIT_ALIASES[key]
+    for known in UNITS:
+        if known.lower() == key and known not in ("g", "mg", "ug"):
+            return known
+    raise ValueError(f"{name} must be a unit such as {', '.join(('deg/s', 'deg/h', 'rad/s', 'g', 'mg', 'ug', 'm/s^2'))}"
+                     f" (or a spelling like dps, deg/sec, °/s), got {unit!r}")
 
 
 def _factor(unit: str) -> float:

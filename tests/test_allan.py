@@ -233,14 +233,14 @@ TAUS = [0.05, 0.7, 3.0, 40.0]
 def test_arw_closed_form_vs_integral(tau):
     N = 2e-4
     # tail beyond u = 400 pi: int sin^4/u^2 ~ 3/8 / u -> relative 3e-4/(pi/4)... keep 1e-3
-    assert al.avar_arw(tau, N) == pytest.approx(eq_1_2(lambda f: N**2, tau), rel=1e-3)
+    assert al.avar_arw(tau, N) == pytest.approx(eq_1_2(lambda f: N**2, tau), rel=1e-3, abs=0)
 
 
 @pytest.mark.parametrize("tau", TAUS)
 def test_rrw_closed_form_vs_integral(tau):
     K = 3e-6
     S = lambda f: (K / (2 * np.pi)) ** 2 / f**2
-    assert al.avar_rrw(tau, K) == pytest.approx(eq_1_2(S, tau), rel=1e-8)
+    assert al.avar_rrw(tau, K) == pytest.approx(eq_1_2(S, tau), rel=1e-8, abs=0)
 
 
 @pytest.mark.parametrize("tau", TAUS)
@@ -248,7 +248,7 @@ def test_rrw_closed_form_vs_integral(tau):
 def test_bias_instability_exact_vs_integral(tau, f0):
     B = 1e-5
     S = lambda f: B**2 / (2 * np.pi * f)
-    assert al.avar_bias_instability(tau, B, f0) == pytest.approx(eq_1_2(S, tau, f_max=f0), rel=1e-9)
+    assert al.avar_bias_instability(tau, B, f0) == pytest.approx(eq_1_2(S, tau, f_max=f0), rel=1e-9, abs=0)
 
 
 def test_bias_instability_book_print_differs():
@@ -259,12 +259,12 @@ def test_bias_instability_book_print_differs():
     printed = 2 * B**2 / np.pi * abs(math.log(2) - s**3 / (2 * x**2) * s + 4 * x * c + sici(2 * x)[1] - sici(4 * x)[1])
     exact = eq_1_2(lambda f: B**2 / (2 * np.pi * f), tau, f_max=f0)
     assert abs(printed / exact - 1) > 1.0
-    assert al.avar_bias_instability(tau, B, f0) == pytest.approx(exact, rel=1e-9)
+    assert al.avar_bias_instability(tau, B, f0) == pytest.approx(exact, rel=1e-9, abs=0)
 
 
 def test_bias_instability_flat_value():
     B = 1e-5
-    assert al.avar_bias_instability(1e5, B, 10.0) == pytest.approx(al.avar_bias_instability_flat(B), rel=1e-6)
+    assert al.avar_bias_instability(1e5, B, 10.0) == pytest.approx(al.avar_bias_instability_flat(B), rel=1e-6, abs=0)
     assert math.sqrt(al.avar_bias_instability_flat(B)) / B == pytest.approx(0.6643, abs=1e-4)
 
 
@@ -273,7 +273,7 @@ def test_quantization_closed_form_vs_integral(tau):
     """Low-frequency branch of eq. 1-11, (2 pi f)^2 tau0 Q^2 up to 1/(2 tau0), gives 3Q^2/tau^2 for tau = m tau0."""
     Q, tau0 = 1e-6, 0.01
     S = lambda f: (2 * np.pi * f) ** 2 * tau0 * Q**2
-    assert al.avar_quantization(tau, Q) == pytest.approx(eq_1_2(S, tau, f_max=0.5 / tau0), rel=1e-8)
+    assert al.avar_quantization(tau, Q) == pytest.approx(eq_1_2(S, tau, f_max=0.5 / tau0), rel=1e-8, abs=0)
 
 
 @pytest.mark.parametrize("tau", [0.01, 0.5, 5.0, 50.0, 2000.0])
@@ -282,16 +282,16 @@ def test_markov_closed_form_vs_integral(tau):
     qc = sigma * math.sqrt(2 / tc)
     S = lambda f: (qc * tc) ** 2 / (1 + (2 * np.pi * f * tc) ** 2)
     ref = eq_1_2(S, tau)
-    assert al.avar_markov(tau, sigma, tc) == pytest.approx(ref, rel=2e-3)  # truncation of the white-like tail
+    assert al.avar_markov(tau, sigma, tc) == pytest.approx(ref, rel=2e-3, abs=0)  # truncation of the white-like tail
     # limits eq. 1-15 / 1-16
-    assert al.avar_markov(1e-4, sigma, tc) == pytest.approx(qc**2 * 1e-4 / 3, rel=1e-4)
-    assert al.avar_markov(1e6, sigma, tc) == pytest.approx((qc * tc) ** 2 / 1e6, rel=1e-4)
+    assert al.avar_markov(1e-4, sigma, tc) == pytest.approx(qc**2 * 1e-4 / 3, rel=1e-4, abs=0)
+    assert al.avar_markov(1e6, sigma, tc) == pytest.approx((qc * tc) ** 2 / 1e6, rel=1e-4, abs=0)
 
 
 def test_markov_series_branch_continuous():
     x = np.array([0.5 - 1e-12, 0.5])
     v = al.avar_markov(x * 3.0, 1.0, 3.0)
-    assert v[0] == pytest.approx(v[1], rel=1e-9)
+    assert v[0] == pytest.approx(v[1], rel=1e-9, abs=0)
 
 
 def test_sinusoid_closed_form_vs_estimator():

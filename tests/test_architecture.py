@@ -8,7 +8,9 @@ A module may import its own layer and the layers to its left (``__main__``, the 
 entry point, may start the CLI); ``sim`` imports the core only;
 algorithm modules never import matplotlib, ipywidgets or the simulator. Imports inside
 functions are allowed only for third-party packages and only with a ``# lazy: <reason>`` comment on
-the line. The fogbook-internal import graph must have no cycle. Each failure lists every offender
+the line; the one exception is the command line (``book.cli``), which imports a sub-command's module
+after parsing its arguments, also marked ``# lazy:`` (those edges are still checked for layers and
+cycles). The fogbook-internal import graph must have no cycle. Each failure lists every offender
 as ``path:line`` so what remains is visible at once. The checker itself is tested on a planted
 package (tests/fixtures/badpkg) with a cycle, upward imports and an unmarked function-level import.
 """
@@ -25,8 +27,12 @@ PACKAGE = ROOT / "fogbook"
 FIXTURE = Path(__file__).resolve().parent / "fixtures" / "badpkg"
 
 LAYERS = ("core", "algorithms", "sim", "studies", "viz", "book")
-CORE = {"units", "rotation", "earth", "validate", "records", "data", "exact_motion", "_random", "__init__",
-        "__main__"}
+CORE = {"units", "rotation", "earth", "validate", "records", "recordcheck", "data", "exact_motion", "_random",
+        "__init__",
+        "__main__", "_extras", "_textread", "formats"}
+#: modules that may import fogbook modules inside a function (marked ``# lazy:``): the command line loads
+#: each sub-command's module only once its arguments are parsed, so `fogbook --help` starts at once
+ENTRY_POINTS = {"book.cli"}
 FORBIDDEN_IN_ALGORITHMS = ("matplotlib", "ipywidgets")
 
 
@@ -136,13 +142,17 @@ def upward_imports(imports: list[Import]) -> list[str]:
     return bad
 
 
-def unmarked_function_imports(imports: list[Import]) -> list[str]:
-    """Imports inside functions: package modules never; third-party only with a ``# lazy:`` comment."""
+def unmarked_function_imports(imports: list[Import], entry_points: set[str] = frozenset()) -> list[str]:
+    """Imports inside functions: package modules never (but in ``entry_points``, with a ``# lazy:`` comment);
+    third-party only with a ``# lazy:`` comment."""
     bad = []
     for imp in imports:
         if not imp.in_function:
             continue
-        if not imp.target.startswith("third-party:"):
+        if not imp.target.startswith("third-party:") and imp.source in entry_points and not imp.lazy_marked:
+            bad.append(f"{imp.where}: {imp.source} imports fogbook module {imp.target} inside a function "
+                       "without a '# lazy: <reason>' comment")
+        elif not imp.target.startswith("third-party:") and imp.source not in entry_points:
             bad.append(f"{imp.where}: {imp.source} imports fogbook module {imp.target} inside a function")
         elif not imp.lazy_marked:
             bad.append(f"{imp.where}: {imp.source} imports {imp.target.split(':', 1)[1]} inside a function "
@@ -215,6 +225,19 @@ def test_checker_finds_the_unmarked_function_import(planted):
     assert bad == ["badpkg/ins_errors.py:6: ins_errors imports fogbook module sim.imu inside a function"]
 
 
+def test_checker_lets_only_an_entry_point_import_lazily():
+    """A marked function-level import of a fogbook module passes in an entry point only; unmarked, never."""
+    marked = Import("book.cli", "book.analyse", "fogbook/book/cli.py", 9, in_function=True, lazy_marked=True)
+    unmarked = Import("book.cli", "book.analyse", "fogbook/book/cli.py", 10, in_function=True, lazy_marked=False)
+    elsewhere = Import("viz.allan", "allan", "fogbook/viz/allan.py", 11, in_function=True, lazy_marked=True)
+    assert unmarked_function_imports([marked], ENTRY_POINTS) == []
+    assert unmarked_function_imports([marked]) != []                       # not an entry point
+    assert "without a '# lazy: <reason>' comment" in unmarked_function_imports([unmarked], ENTRY_POINTS)[0]
+    assert "inside a function" in unmarked_function_imports([elsewhere], ENTRY_POINTS)[0]
+    # the lazy edge still counts for the layer check: an entry point below the book layer would be caught
+    assert upward_imports([Import("data", "book.cli", "fogbook/data.py", 3, True, True)])
+
+
 # ------------------------------------------------------------------ the house itself
 @pytest.fixture(scope="module")
 def house():
@@ -239,5 +262,5 @@ def test_no_upward_imports(house):
 
 
 def test_no_unmarked_function_level_imports(house):
-    bad = unmarked_function_imports(house[0])
+    bad = unmarked_function_imports(house[0], ENTRY_POINTS)
     assert not bad, _report("function-level import(s)", bad)

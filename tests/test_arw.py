@@ -226,6 +226,52 @@ def test_short_time_forms_are_the_limit_and_fail_later():
     assert short.position[1] > 5 * full.position[1]
 
 
+_SHORT_T = [1e-3, 1e-2, 0.05]
+_AXES = ("tilt_east", "tilt_north", "heading", "velocity_east", "velocity_north", "position_east", "position_north")
+
+
+@pytest.mark.parametrize("model", ["earth", "schuler"])
+def test_short_times_follow_the_power_laws_without_cancellation(model):
+    """At t = 1 ms, 10 ms and 50 ms every sigma equals its short-time power law to 1e-9 relative:
+    tilt and heading N sqrt(t), velocity g N sqrt(t^3/3), position g N sqrt(t^5/20). The Taylor remainder
+    is below (omega_s t)^2 / 6 = 6.4e-10 at 50 ms, so 1e-9 leaves room only for it and round-off. Before the
+    series branch the modal form gave position sigma exactly 0 at 10 ms and 100 ms (t^5 lost against O(t)
+    modal terms) and the Schuler form 270x the power law at 10 ms."""
+    full = arw.static_error_sigma(N01, _SHORT_T, LAT, model=model)
+    short = arw.static_error_sigma(N01, _SHORT_T, LAT, model="short")
+    for name in _AXES:
+        np.testing.assert_allclose(getattr(full, name), getattr(short, name), rtol=1e-9, atol=0.0, err_msg=name)
+    g = float(earth.normal_gravity(LAT, 0.0))
+    t = np.array(_SHORT_T)
+    np.testing.assert_allclose(full.position_north, g * N01 * np.sqrt(t**5 / 20), rtol=1e-9, atol=0.0)
+    np.testing.assert_allclose(full.velocity_east, g * N01 * np.sqrt(t**3 / 3), rtol=1e-9, atol=0.0)
+    np.testing.assert_allclose(full.tilt_east, N01 * np.sqrt(t), rtol=1e-9, atol=0.0)
+
+
+def test_series_and_modal_forms_agree_at_the_switch_and_are_continuous():
+    """The default model switches from the Taylor series to the modal form at omega_s t = SERIES_PHASE: the two
+    agree to 1e-12 there (measured 3e-14) and beyond (both exact), and 0.1 s / 1 s (where the old modal form had
+    position sigma 0 and a 7e-4 error) now lie within their second-order Schuler correction of the power law:
+    |sigma / sigma_short - 1| <= (omega t)^2 / 5 (tilt: 1/6, velocity: 1/10, position: 0.06, times omega^2 t^2)."""
+    Fs, Gs, Hs, w = arw._scaled_system(LAT)
+    t0 = arw.SERIES_PHASE / w
+    for t in (0.5 * t0, t0, 2 * t0):
+        a = arw._series_variances(LAT, np.array([t]))
+        b = arw._modal_closed_form(Fs, Gs, Hs, np.array([t]))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0)
+    s = arw.static_error_sigma(N01, [t0 * (1 - 1e-9), t0 * (1 + 1e-9)], LAT)
+    for name in _AXES:
+        v = getattr(s, name)
+        assert v[1] / v[0] - 1 == pytest.approx(0.0, abs=1e-8), name
+    t = np.array([0.1, 1.0])
+    full = arw.static_error_sigma(N01, t, LAT)
+    short = arw.static_error_sigma(N01, t, LAT, model="short")
+    for name in _AXES:
+        rel = getattr(full, name) / getattr(short, name) - 1
+        assert np.all(np.abs(rel) <= (w * t) ** 2 / 5), name
+        assert np.all(getattr(full, name) > 0), name
+
+
 def test_heading_slope_and_unbounded_position():
     """Heading grows as N sqrt(t) (log-log slope 0.5 within 1 % over 1-60 s); horizontal position is
     not bounded by the Schuler loop: slope over 5-24 h is 0.5 within 10 % (random walk of position)."""
@@ -303,3 +349,19 @@ def test_los_bad_bandwidths():
         arw.los_jitter(N01, 10.0, 5.0)
     with pytest.raises(ValueError, match="track_bandwidth_hz"):
         arw.los_jitter(N01, 0.0, 5.0)
+
+
+def test_simulate_los_matches_forced_response_and_seeds():
+    """The time-domain LOS angle is python-control's forced response of the ZOH system (to round-off),
+    and with seeds= row k is the run drawn from seeds[k]."""
+    import control as ct
+
+    t, th = arw.simulate_los(N01, 2.0, 50.0, 20.0, 500.0, rng=3)
+    dsys = ct.sample_system(ct.tf([-2 * np.pi * 50.0], [1.0, 2 * np.pi * 50.0, (2 * np.pi) ** 2 * 100.0]), 1 / 500.0,
+                            method="zoh")
+    u = np.random.default_rng(3).standard_normal(t.size) * N01 * np.sqrt(500.0)
+    ref = np.squeeze(ct.forced_response(dsys, timepts=t, inputs=u).outputs)
+    assert np.max(np.abs(th - ref)) < 1e-8 * np.std(ref)
+    _, many = arw.simulate_los(N01, 2.0, 50.0, 20.0, 500.0, seeds=[7, 3])
+    assert many.shape == (2, t.size)
+    np.testing.assert_array_equal(many[1], th)

@@ -53,18 +53,53 @@ def test_unknown_job_prints_usage_and_exits_2(capsys):
 def test_install_stamp_logic(tmp_path):
     pyproject = tmp_path / "pyproject.toml"
     pyproject.write_text("[project]\n")
-    assert run.needs_install(tmp_path, pyproject)
-    stamp = tmp_path / run.STAMP_NAME
-    stamp.touch()
+    assert run.needs_install(tmp_path, pyproject, "notebooks,test")
+    run.record_install(tmp_path, "notebooks,test")
     os.utime(pyproject, (1, 1))
-    assert not run.needs_install(tmp_path, pyproject)
+    assert not run.needs_install(tmp_path, pyproject, "notebooks,test")
+    assert not run.needs_install(tmp_path, pyproject, "test")          # fewer extras: nothing to do
+    os.utime(pyproject, None)                                          # pyproject.toml edited since
+    os.utime(tmp_path / run.STAMP_NAME, (1, 1))
+    assert run.needs_install(tmp_path, pyproject, "notebooks,test")
+
+
+def test_a_stamp_without_extras_means_reinstall(tmp_path):
+    """A stamp from before the extras were recorded (an empty file) records none: install once more."""
+    pyproject = tmp_path / "pyproject.toml"
+    pyproject.write_text("[project]\n")
+    os.utime(pyproject, (1, 1))
+    (tmp_path / run.STAMP_NAME).touch()
+    assert run.installed_extras(tmp_path) == set()
+    assert run.needs_install(tmp_path, pyproject, "notebooks,test")
 
 
 def test_extras_from_environment(monkeypatch):
     monkeypatch.setenv("FOGBOOK_EXTRAS", "course, test")
-    assert run.extras() == "test,course"
+    assert run.extras() == "notebooks,test,course"
     monkeypatch.delenv("FOGBOOK_EXTRAS")
-    assert run.extras() == "test"
+    assert run.extras() == "notebooks,test"
+
+
+def test_extras_asked_for_later_are_installed_into_an_existing_venv(tmp_path, monkeypatch):
+    """FOGBOOK_EXTRAS=course once .venv exists: the new extra is installed (it used to be ignored), the
+    extras installed before are kept, and the stamp then records them all; asking again does nothing."""
+    pyproject = tmp_path / "pyproject.toml"
+    pyproject.write_text("[project]\n")
+    os.utime(pyproject, (1, 1))
+    venv = tmp_path / "venv"
+    python = run.venv_python(venv)
+    python.parent.mkdir(parents=True)
+    python.touch()                                                     # an existing environment
+    run.record_install(venv, "notebooks,test,browser")
+    calls = []
+    monkeypatch.setattr(run.subprocess, "run", lambda cmd, **kw: calls.append(cmd))
+    monkeypatch.setenv("FOGBOOK_EXTRAS", "course")
+    run.ensure_environment(venv, pyproject)
+    (pip,) = calls
+    assert pip[-1] == ".[notebooks,test,course,browser]"
+    assert run.installed_extras(venv) == {"notebooks", "test", "course", "browser"}
+    run.ensure_environment(venv, pyproject)
+    assert len(calls) == 1                                             # recorded: no second install
 
 
 def test_the_shell_wrapper_only_calls_run_py():
@@ -95,6 +130,9 @@ def test_wheelhouse_list_is_pyprojects():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     reqs = wheelhouse.requirements(("test",))
     assert set(reqs) == set(project["dependencies"]) | set(project["optional-dependencies"]["test"])
+    optional = project["optional-dependencies"]
+    assert set(wheelhouse.requirements()) == set(project["dependencies"]) | set(optional["notebooks"]) | set(
+        optional["test"])                                   # the default: what tools/run.py installs
     assert "nbgrader>=0.9" in wheelhouse.requirements(("test", "course"))
     with pytest.raises(ValueError, match="not defined"):
         wheelhouse.requirements(("gpu",))
@@ -122,6 +160,7 @@ def test_environment_yml_holds_every_dependency():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     text = (ROOT / "environment.yml").read_text()
     listed = {_name(m) for m in re.findall(r"^\s*-\s+([A-Za-z][\w.-]*[^\n]*)$", text, re.M)}
-    for req in project["dependencies"] + project["optional-dependencies"]["test"]:
+    optional = project["optional-dependencies"]
+    for req in project["dependencies"] + optional["notebooks"] + optional["test"]:
         assert _name(req) in listed, f"{req} missing from environment.yml"
     assert "- -e ." in text

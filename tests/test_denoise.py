@@ -328,3 +328,35 @@ def test_filters_are_causal_with_a_given_mean():
         assert not np.allclose(f(z)[:400], f(z2)[:400])
     with pytest.raises(ValueError, match="mean"):
         dn.steady_state_denoise(z, m, mean=float("nan"))
+
+
+@pytest.mark.parametrize("p, q, method", [(1, 1, "rpem"), (1, 1, "els"), (2, 0, "rpem"), (2, 2, "rpem")])
+def test_rls_arma_final_equals_the_recursion_row_by_row(p, q, method):
+    """The vectorised recursion over records gives each record's rls_arma(...).final to round-off."""
+    spec = FogSpec(arw_deg_sqrt_h=0.01, markov_sigma_deg_h=0.3, markov_tc_s=60.0)
+    x = np.array([simulate_gyro_error(spec, 1500, 1.0, rng=s) for s in (1, 2, 3)])
+    batched = dn.rls_arma_final(x, p, q, method=method)
+    rows = np.array([dn.rls_arma(r, p, q, method=method).final for r in x])
+    assert batched.shape == (3, p + q)
+    np.testing.assert_allclose(batched, rows, rtol=0, atol=1e-8)
+
+
+def test_rls_arma_final_warm_start_and_bad_inputs():
+    x = np.array([simulate_gyro_error(FogSpec(arw_deg_sqrt_h=0.01, markov_sigma_deg_h=0.3, markov_tc_s=60.0),
+                                      800, 1.0, rng=s) for s in (4, 5)])
+    warm = dn.rls_arma_final(x, 1, 1, theta0=[0.9, -0.5])
+    np.testing.assert_allclose(warm[1], dn.rls_arma(x[1], 1, 1, theta0=[0.9, -0.5]).final, atol=1e-8)
+    with pytest.raises(ValueError, match="records"):
+        dn.rls_arma_final(x[0], 1, 1)
+    with pytest.raises(ValueError, match="theta0"):
+        dn.rls_arma_final(x, 1, 1, method="els", theta0=[0.9, -0.5])
+    with pytest.raises(ValueError, match="p \\+ q"):
+        dn.rls_arma_final(x, 0, 0)
+
+
+def test_first_order_invertibility_check_matches_the_roots():
+    """The degree-1 fast path of the MA invertibility check agrees with numpy's roots."""
+    for c in (-1.5, -1.0, -0.999, -0.3, 0.0, 0.4, 0.999, 1.0, 2.0):
+        poly = np.array([1.0, c])
+        slow = bool(np.all(np.abs(np.roots(poly[::-1])) > 1.0))
+        assert dn._roots_outside(poly) == slow

@@ -13,6 +13,7 @@ import pytest
 
 from fogbook.fault import (
     adaptive_fusion,
+    record_variances,
     detection_statistics,
     dgm11,
     gm11,
@@ -165,6 +166,41 @@ def test_adaptive_fusion_minimum_variance():
     out = adaptive_fusion(X).fused[10]
     w = 1 / res.variances[1:]
     assert out == pytest.approx(np.sum(X[1:, 10] * w) / w.sum(), rel=0.05)
+
+
+def test_cross_covariance_variances_remove_a_common_fluctuation():
+    """Records x_i = X + v_i of one quantity whose X has a fast common part (white, sigma 0.5, plus a
+    sinusoid of amplitude 1) and noise sigma 0.1, 0.2, 0.4; reference: the true sigma_i^2. The cross-covariance
+    estimators R_ii - mean R_ij (on the records, and on their differences) recover them within 25 % (five times
+    their standard error: the cross terms sigma_X sigma_i / sqrt(n) = 4.4 % of 0.01 at n = 40 000 for the best
+    record); the own-record estimators count the common part into every variance (diff: +0.25 and more, 25x the
+    best record's), so the fused weights come out near equal."""
+    rng = np.random.default_rng(4)
+    n = 40000
+    X = 0.5 * rng.normal(size=n) + np.sin(np.arange(n) / 50.0)
+    s = np.array([0.1, 0.2, 0.4])
+    R = X + s[:, None] * rng.normal(size=(3, n))
+    for kind in ("cross", "cross-diff"):
+        np.testing.assert_allclose(record_variances(R, kind), s**2, rtol=0.25)
+    assert np.all(record_variances(R, "diff") > s**2 + 0.2)
+    w = adaptive_fusion(R, "cross-diff").weights
+    np.testing.assert_allclose(w, np.array([16, 4, 1]) / 21, rtol=0.25)
+    # NaN points are skipped pair by pair
+    R[1, 100:110] = np.nan
+    assert np.all(np.isfinite(record_variances(R, "cross")))
+
+
+def test_cross_covariance_estimate_can_be_negative_and_is_refused():
+    """A strong common trend with few points: the sample cross terms swamp the smallest variance (a negative
+    estimate); adaptive_fusion refuses it, naming the estimator, instead of giving a negative weight."""
+    t = np.arange(12.0)
+    R = np.array([t + 0.01 * np.array([1, -1] * 6), t + np.array([3.0, -3.0, 0, 0] * 3), t - np.array([2.0, 0, -2.0] * 4)])
+    v = record_variances(R, "cross")
+    assert v[0] <= 0
+    with pytest.raises(ValueError, match="'cross' estimate of record 0"):
+        adaptive_fusion(R, "cross")
+    with pytest.raises(ValueError, match="variance"):
+        record_variances(R, "median")
 
 
 def test_grey_gnss_check_statistic_is_chi_square_and_bridges():

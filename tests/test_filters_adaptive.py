@@ -144,6 +144,73 @@ def test_multiple_fading_puts_the_factor_on_the_fast_state():
     np.testing.assert_allclose(run.lam[both, 1] / run.lam[both, 0], 4.0, rtol=1e-12)
 
 
+def _multiple_fading_by_hand(F, H, Q, R, P, V, alpha, beta):
+    """Multiple suboptimal fading factors written out from the literature (Book §6.5.2; Zhou & Frank
+    1996, Xia et al. 1994): N = V - beta R - H Q H', M = F P F' H' H (n x n, the state-space form of
+    H F P F' H', whose trace it shares), c = tr N / sum_i alpha_i M_ii, lambda_i = max(1, alpha_i c).
+    Loops over indices, no matrix helper from fogbook."""
+    n, m = F.shape[0], H.shape[0]
+    FPF = [[sum(F[i, a] * P[a, b] * F[j, b] for a in range(n) for b in range(n)) for j in range(n)] for i in range(n)]
+    HtH = [[sum(H[k, i] * H[k, j] for k in range(m)) for j in range(n)] for i in range(n)]
+    M_diag = [sum(FPF[i][j] * HtH[j][i] for j in range(n)) for i in range(n)]
+    HQH_trace = sum(H[k, a] * Q[a, b] * H[k, b] for k in range(m) for a in range(n) for b in range(n))
+    tr_N = sum(V[k, k] - beta * R[k, k] for k in range(m)) - HQH_trace
+    c = tr_N / sum(alpha[i] * M_diag[i] for i in range(n))
+    return c, np.array([max(1.0, alpha[i] * c) for i in range(n)]), np.array(FPF)
+
+
+def test_multiple_fading_factors_equal_the_hand_formula_with_non_identity_h():
+    """Three states, two measurements, H not the identity (so H'H weighs the states unequally), alpha
+    (1, 2, 0.5), rho = 0.9, beta = 1.5: two steps of the filter against the formulas written out by
+    hand (V_1 = g g', V_2 = (rho V_1 + g g')/(1 + rho); P- = L F P F' L + Q with L = diag(sqrt(lambda));
+    Joseph update). Equal to 1e-12 (round-off of a few dozen products of O(1) numbers). The step is
+    made so that alpha_3 c < 1 (lambda_3 clipped at 1) while lambda_1, lambda_2 > 1, and so that the
+    factors without H'H (M_ii of F P F' alone) differ from the right ones by far more than 1e-12."""
+    F = np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 0.9]])
+    H = np.array([[1.0, 0.0, 0.5], [0.0, 2.0, 0.0]])
+    Q = np.diag([0.01, 0.02, 0.03])
+    R = np.diag([0.5, 0.2])
+    P = np.array([[1.0, 0.2, 0.0], [0.2, 0.5, 0.1], [0.0, 0.1, 2.0]])
+    x = np.zeros(3)
+    alpha, rho, beta = np.array([1.0, 2.0, 0.5]), 0.9, 1.5
+    zs = [np.array([2.5, -1.6]), np.array([0.4, 3.0])]
+    filt = StrongTrackingKF(F, H, Q, R, x, P, rho=rho, beta=beta, alpha=alpha)
+    V = None
+    for k, z in enumerate(zs):
+        g = z - H @ (F @ x)
+        V = np.outer(g, g) if V is None else (rho * V + np.outer(g, g)) / (1 + rho)
+        c, lam, FPF = _multiple_fading_by_hand(F, H, Q, R, P, V, alpha, beta)
+        if k == 0:
+            assert lam[2] == 1.0 and lam[0] > 1.0 and lam[1] > 1.0
+            without_hth = np.trace(V - beta * R - H @ Q @ H.T) / np.sum(alpha * np.diag(FPF))
+            assert abs(without_hth - c) > 0.1 * c
+        L = np.diag(np.sqrt(lam))
+        P_prior = L @ FPF @ L + Q
+        S = H @ P_prior @ H.T + R
+        K = P_prior @ H.T @ np.linalg.inv(S)
+        x = F @ x + K @ g
+        IKH = np.eye(3) - K @ H
+        P = IKH @ P_prior @ IKH.T + K @ R @ K.T
+        filt.step(z)
+        np.testing.assert_allclose(filt.lam, lam, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(filt.P, P, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(filt.x, x, rtol=0, atol=1e-12)
+
+
+def test_multiple_fading_with_unit_alpha_is_the_single_fading_factor():
+    """alpha = 1: c = tr N / tr(F P F' H'H) = tr N / tr(H F P F' H'), the single fading factor (the
+    trace identity tr(AB) = tr(BA)); same model as above, first step, 1e-12."""
+    F = np.array([[1.0, 0.1, 0.0], [0.0, 1.0, 0.1], [0.0, 0.0, 0.9]])
+    H = np.array([[1.0, 0.0, 0.5], [0.0, 2.0, 0.0]])
+    Q, R = np.diag([0.01, 0.02, 0.03]), np.diag([0.5, 0.2])
+    P = np.array([[1.0, 0.2, 0.0], [0.2, 0.5, 0.1], [0.0, 0.1, 2.0]])
+    z = np.array([2.5, -1.6])
+    multi = StrongTrackingKF(F, H, Q, R, np.zeros(3), P, beta=1.5, alpha=np.ones(3))
+    multi.step(z)
+    single = fading_factor(np.outer(z, z), F, P, H, Q, R, beta=1.5)
+    np.testing.assert_allclose(multi.lam, single, rtol=1e-12, atol=0)
+
+
 def test_cdkf_predict_ahead_linear_matches_powers_of_F():
     """predict_ahead on a linear model: means F^j x, covariances by the recursion P_{j+1} = F P_j F' + Q (1e-12)."""
     F, H, Q, R = cv_model()

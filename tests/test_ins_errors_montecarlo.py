@@ -73,3 +73,18 @@ def test_monte_carlo_bad_input():
         monte_carlo(truth, GYRO, ACCEL, 2, rng=0, att0=-1.0)
     with pytest.raises(TypeError, match="truth must be a MotionTruth"):
         monte_carlo(object(), GYRO, ACCEL, 2, rng=0)
+
+
+def test_monte_carlo_seeds_give_each_run_its_own_draws():
+    """With seeds=, each run's biases, noise and initial errors come from its own seed only."""
+    truth = sim.static(300.0, 1.0, LAT)
+    a = monte_carlo(truth, GYRO, ACCEL, seeds=[5, 6], att0=ATT0, vel0=0.01)
+    b = monte_carlo(truth, GYRO, ACCEL, seeds=[6, 7, 8], att0=ATT0, vel0=0.01)
+    assert a.att.shape[0] == 2 and b.att.shape[0] == 3
+    # the same draws; only the batch navigation's round-off differs with the batch size
+    for x, y in ((a.att[1], b.att[0]), (a.pos_m[1], b.pos_m[0])):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-6 * np.max(np.abs(x)))
+    with pytest.raises(ValueError, match="one seed per run"):
+        monte_carlo(truth, GYRO, ACCEL, 3, seeds=[1, 2])
+    with pytest.raises(ValueError, match="n_runs or seeds"):
+        monte_carlo(truth, GYRO, ACCEL)

@@ -219,3 +219,25 @@ def test_markov_compensation_decays_between_fixes_in_an_outage(scenario):
     const = dataclasses.replace(cfg, sensors=SensorErrorModel(), gyro_drive=0.0)
     rc = loosely_coupled(data, gnss, truth.q_bn[0], truth.vel_n[0], truth.pos[0], const)
     assert np.array_equal(rc.gyro_bias[b], rc.gyro_bias[a])
+
+
+def test_explicit_initial_covariance_equals_the_config_sigmas_and_reaches_the_batch():
+    """P0 given explicitly as the config's own diagonal reproduces the run exactly (single and batch), and a
+    different P0 (here 4x the attitude variance) changes the filter's first posterior sigma."""
+    from fogbook.integration import _initial_covariance, loosely_coupled_batch
+
+    truth = sim.driven(SEGS[:2], 20.0, LAT, speed0=0.0)
+    data = sim.Imu(gyro=sim.FogSpec(arw_deg_sqrt_h=0.005, bias_deg_h=0.05), accel=sim.AccelSpec(bias_ug=100)).measure(
+        truth, rng=1)
+    gnss = sim.GnssReceiver().measure(truth, rng=2)
+    cfg = IntegrationConfig(measure="pos")
+    P0 = _initial_covariance(cfg, truth.pos[0, 0], truth.pos[0, 2])
+    a = loosely_coupled(data, gnss, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg)
+    b = loosely_coupled(data, gnss, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg, P0=P0)
+    np.testing.assert_array_equal(a.std, b.std)
+    P1 = P0.copy()
+    P1[STATE.phi, STATE.phi] *= 4.0
+    c = loosely_coupled_batch([data], [gnss], truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg, P0=P1)[0]
+    assert c.std[0, 2] > 1.5 * a.std[0, 2]
+    with pytest.raises(ValueError, match="P0"):
+        loosely_coupled(data, gnss, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg, P0=np.zeros((15, 15)))

@@ -8,6 +8,7 @@ weights), the Allan closed forms of fogbook.allan (structure-function inversion)
 Allan-minimum dwell sqrt(3) N / K, and fogbook.filters.run_linear for the 12-state filter.
 """
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from fogbook.allan import allan_deviation, avar_markov
 from fogbook.data import read_psins_imu
 from fogbook.denoise import ArNoiseModel
 from fogbook.earth import earth_rate_n, gravity_n
-from fogbook.rotation import dcm_from_euler
+from fogbook.rotation import dcm_from_euler, euler_from_dcm
 from fogbook.timeseries import arma_acf
 
 LAT = math.radians(34.246)
@@ -65,7 +66,9 @@ def test_four_position_single_gyro_equals_classic_formula():
     """Forward gyro m(phi) = Omega_N cos(psi + phi) + b: psi = atan2(m270 - m90, m0 - m180), even for noisy readings."""
     rng = np.random.default_rng(4)
     m = OMEGA_N * rng.normal(size=4)
-    est = nf.heading_from_positions(m, nf.scheme_positions("four"), LAT)
+    with warnings.catch_warnings():     # random readings are not the Earth rate: the fit warns, the identity holds
+        warnings.simplefilter("ignore", nf.NorthFinderWarning)
+        est = nf.heading_from_positions(m, nf.scheme_positions("four"), LAT)
     assert est == pytest.approx(math.atan2(m[3] - m[1], m[0] - m[2]), abs=1e-13)
 
 
@@ -211,6 +214,31 @@ def test_latitude_error_and_accel_bias():
         assert abs(d_acc) < 1.5 * math.radians(1.0) * 3e-4 * max(1.0, abs(math.tan(psi + math.pi / 2)))
 
 
+def test_base_fixed_accelerometer_bias_budget():
+    """Accelerometers on the base (accel_on_table=False): the bias b = (b_x, b_y) in base axes (body axes at table
+    angle 0) is a tilt error fixed in n, the rate v = -(Omega_U / g) b_n, so the LSQ schemes give exactly
+    delta psi = -tan L (b_x cos psi - b_y sin psi) / g to first order (rel 1e-12); the estimator re-run on exact
+    readings whose accelerometer means carry that bias rotated into each position agrees to 1e-3. On the table
+    (the default) the same bias gives 0."""
+    psi, bias = math.radians(-41.0), np.array([3e-3, -2e-3])
+    g = float(np.linalg.norm(gravity_n(LAT)))
+    expect = -math.tan(LAT) * (bias[0] * math.cos(psi) - bias[1] * math.sin(psi)) / g
+    for scheme, n, k in [("two", None, 2), ("four", None, 1), ("four", None, 2), ("multi", 6, 2)]:
+        pos = nf.scheme_positions(scheme, n)
+        on_base = nf.error_budget(pos, psi, LAT, 60.0, nf.NorthFinderErrors(accel_bias=bias, accel_on_table=False),
+                                  n_gyros=k)
+        on_table = nf.error_budget(pos, psi, LAT, 60.0, nf.NorthFinderErrors(accel_bias=bias), n_gyros=k)
+        assert on_base.accel_bias == pytest.approx(expect, rel=1e-12)
+        assert abs(on_table.accel_bias) < 1e-15
+        rates, f = exact_readings(psi, pos, k)
+        turned = np.column_stack([np.cos(pos) * bias[0] + np.sin(pos) * bias[1],
+                                  -np.sin(pos) * bias[0] + np.cos(pos) * bias[1]])
+        d_acc = nf.wrap_angle(nf.heading_from_positions(rates, pos, LAT, accel=f + turned) - psi)
+        assert d_acc == pytest.approx(expect, rel=1e-3)
+    with pytest.raises(TypeError, match="accel_on_table"):
+        nf.NorthFinderErrors(accel_on_table=1)
+
+
 def test_more_positions_trade_arw_against_drift():
     """Fixed dwell per position: the ARW term falls as 1/sqrt(P), the ramp term grows with the run length."""
     errs_arw, errs_ramp = nf.NorthFinderErrors(arw=3e-6), nf.NorthFinderErrors(ramp=1e-11)
@@ -344,3 +372,153 @@ def test_real_record_allan_dwell_and_online_model():
     assert res.taus[0] <= t <= res.taus[-1]
     m = nf.online_ar2_model(rec.rates[::100, 0])
     assert m.signal_var > 0 and np.all(np.abs(np.roots([1.0, -m.ar[0], -m.ar[1]])) < 1)
+
+
+# ------------------------------------------------------------------------------------ no silent wrong answers
+def _four_exact(psi=math.radians(35.0)):
+    four = nf.scheme_positions("four")
+    rates, force = exact_readings(psi, four, 2)
+    return four, rates, force
+
+
+def test_fit_refuses_readings_without_earth_rate_or_in_other_units():
+    """All-zero or constant readings (fitted Omega_N below 1e-3 of Omega cos L) are refused as carrying no Earth-rate
+    signal; Earth-rate readings in deg/h (2.06e5 x) or deg/s (57.3 x) are refused with the unit they look like
+    (before: heading 0 and Omega_N 0, or a heading from deg/h numbers, without a word)."""
+    four, rates, _ = _four_exact()
+    with pytest.raises(ValueError, match="all zero"):
+        nf.fit_positions(np.zeros((4, 2)), four, LAT)
+    with pytest.raises(ValueError, match="no Earth-rate signal"):
+        nf.fit_positions(np.full((4, 2), 1e-5), four, LAT)
+    with pytest.raises(ValueError, match="look like deg/h"):
+        nf.fit_positions(np.degrees(rates) * 3600.0, four, LAT)
+    with pytest.raises(ValueError, match="look like deg/s"):
+        nf.fit_positions(np.degrees(rates), four, LAT)
+    with pytest.raises(ValueError, match="look like deg/h"):     # the latitude-aided single gyro (|sin| = 0.97 here)
+        m = OMEGA_N * np.cos(math.radians(-14.0) + np.array([0.0, math.pi]))
+        nf.fit_positions(np.degrees(m) * 3600.0, [0.0, math.pi], LAT, hint=math.radians(-10.0))
+
+
+def test_fit_warns_when_amplitude_or_residual_does_not_show_the_earth_rate():
+    """Exact readings pass silently. Readings 14 x too large, or a tenth of the Earth rate, warn (outside 0.5-2 x
+    Omega cos L); 1e-3 rad/s noise (14 x the Earth rate, residual about 200 deg/h) warns; a stated noise that the
+    residual exceeds beyond its 99.9 % chi-square limit warns; the single gyro's (m1 - m2) / 2 above 2 Omega_N warns."""
+    four, rates, _ = _four_exact()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sol = nf.fit_positions(rates, four, LAT)
+    assert sol.horizontal_rate == pytest.approx(OMEGA_N, rel=1e-12)
+    for factor in (14.0, 0.1):
+        with pytest.warns(nf.NorthFinderWarning, match="outside 0.5-2"):
+            nf.fit_positions(rates * factor, four, LAT)
+    noisy = rates + np.random.default_rng(1).normal(0.0, 1e-3, rates.shape)
+    with pytest.warns(nf.NorthFinderWarning, match="outside 0.5-2"):
+        with pytest.warns(nf.NorthFinderWarning, match="residual .* swamps"):
+            nf.fit_positions(noisy, four, LAT)
+    disturbed = rates.copy()
+    disturbed[2, 0] += 20 * 1e-7                      # one dwell off by 20 sigma of a 1e-7 rad/s noise
+    with pytest.warns(nf.NorthFinderWarning, match="stated noise"):
+        nf.fit_positions(disturbed, four, LAT, noise=1e-7)
+    with pytest.warns(nf.NorthFinderWarning, match="outside 0.5-2"):
+        nf.fit_positions(OMEGA_N * np.array([3.0, -3.0]), [0.0, math.pi], LAT, hint=0.0)
+
+
+def test_stated_noise_check_has_its_false_alarm_rate():
+    """Readings with exactly the stated white noise (1e-7 rad/s) warn in about 0.1 % of fits: 2000 fits of the
+    8-position scheme (12 degrees of freedom) give at most 8 warnings (binomial, expected 2, P(> 8) < 1e-3)."""
+    positions = nf.scheme_positions("multi", 8)
+    rates, _ = exact_readings(math.radians(35.0), positions, 2)
+    gen = np.random.default_rng(7)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", nf.NorthFinderWarning)
+        for _ in range(2000):
+            nf.fit_positions(rates + gen.normal(0.0, 1e-7, rates.shape), positions, LAT, noise=1e-7)
+    assert len(caught) <= 8
+
+
+# ------------------------------------------------------------------------------------ table index error and tilt
+def test_index_weights_and_budget_terms_closed_form():
+    """c_j sum to 1 in every scheme (a common offset is a heading offset); two gyros at P equally spaced positions give
+    c_j = 1/P (1e-12), so random index errors give sigma / sqrt(P) and a fixed one its mean. The deterministic term
+    equals the estimator re-run on readings taken at the disturbed table angles (10 arcsec errors: first order, rel
+    1e-4)."""
+    psi = math.radians(35.0)
+    idx = np.radians(np.array([0.0, 10.0, -20.0, 15.0]) / 3600.0)
+    for scheme, n in SCHEMES:
+        pos = nf.scheme_positions(scheme, n)
+        for n_gyros in (1, 2):
+            if scheme == "two" and n_gyros == 1:
+                continue
+            c = nf.index_weights(pos, psi, LAT, n_gyros)
+            assert c.sum() == pytest.approx(1.0, abs=1e-12)
+            if n_gyros == 2:
+                np.testing.assert_allclose(c, 1.0 / pos.size, atol=1e-12)
+                b = nf.error_budget(pos, psi, LAT, 30.0, nf.NorthFinderErrors(index_noise=1e-5))
+                assert b.index_noise == pytest.approx(1e-5 / math.sqrt(pos.size), rel=1e-12)
+    four = nf.scheme_positions("four")
+    for n_gyros in (1, 2):
+        rates, _ = exact_readings(psi, four + idx, n_gyros)
+        err = nf.heading_from_positions(rates, four, LAT) - psi
+        b = nf.error_budget(four, psi, LAT, 30.0, nf.NorthFinderErrors(index_error=idx), n_gyros=n_gyros)
+        assert b.index_error == pytest.approx(err, rel=1e-4)
+        assert b.index_error == pytest.approx(float(nf.index_weights(four, psi, LAT, n_gyros) @ idx), rel=1e-4)
+    assert nf.error_budget(four, psi, LAT, 30.0, nf.NorthFinderErrors(index_error=idx)).index_error == \
+        pytest.approx(np.mean(idx), rel=1e-4)
+    with pytest.raises(ValueError, match="one entry per position"):
+        nf.error_budget(four, psi, LAT, 30.0, nf.NorthFinderErrors(index_error=idx[:3]))
+    with pytest.raises(ValueError, match="degrees"):
+        nf.NorthFinderErrors(index_error=0.5)
+    with pytest.raises(ValueError, match="levelled"):
+        nf.NorthFinderErrors(levelled=False, tilt_corrected=True)
+
+
+def _tilted_readings(psi, positions, tilt, bias=(0.0, 0.0), accel_bias=(0.0, 0.0)):
+    """Gyro and accelerometer means of a table whose axis is tilted in n: C_bn,j = C_x(tilt0) C_y(tilt1) C_z(psi + phi_j)."""
+    c_nt = dcm_from_euler([tilt[0], tilt[1], 0.0])
+    rates, force = [], []
+    for phi in positions:
+        c = (c_nt @ dcm_from_euler([0.0, 0.0, psi + phi])).T
+        rates.append((c @ earth_rate_n(LAT))[:2] + np.asarray(bias))
+        force.append((c @ -gravity_n(LAT))[:2] + np.asarray(accel_bias))
+    base = euler_from_dcm(c_nt @ dcm_from_euler([0.0, 0.0, psi]))
+    return np.array(rates), np.array(force), base
+
+
+def test_table_axis_tilt_is_estimated_and_its_index_error_removed():
+    """Exact readings of a table axis tilted by (0.6, -0.35) deg in n (no gyro bias: through the levelling's 1/cos theta_j
+    a bias adds a bias x tilt^2 cross term that three positions do not cancel, 7e-7 rad for 0.6 deg/h): the accelerometer fit
+    recovers the base frame's pitch and roll (1e-12 rad, also with an accelerometer bias, which is the fit's constant
+    part); the levelled fit's error is the second-order index error, equal to the budget's table_tilt term (rel 1e-6)
+    and to its closed form theta_0 gamma_0 / 2 for P >= 3 equally spaced positions and two gyros (rel 2e-3: the next
+    order), 0 at 0/180 deg; with tilt_correction the heading is the base frame's yaw to 1e-12 rad (with a 400 ug
+    accelerometer bias: within 1.5 x tilt x bias tilt, the cross term the levelling leaves in both fits). Unlevelled,
+    the tilt's first-order error (Omega_U x tilt) equals the budget's unlevelled term (rel 1e-2: the fit's own
+    nonlinearity)."""
+    psi, tilt = math.radians(35.0), (math.radians(0.6), math.radians(-0.35))
+    for scheme, n in SCHEMES:
+        pos = nf.scheme_positions(scheme, n)
+        rates, force, base = _tilted_readings(psi, pos, tilt)
+        _, biased, _ = _tilted_readings(psi, pos, tilt, accel_bias=(4e-3, -3e-3))
+        np.testing.assert_allclose(nf.table_axis_tilt(force, pos, LAT), base[:2], atol=1e-12)
+        np.testing.assert_allclose(nf.table_axis_tilt(biased, pos, LAT), base[:2], atol=1e-12)
+        plain = nf.heading_from_positions(rates, pos, LAT, accel=force) - base[2]
+        fixed = nf.heading_from_positions(rates, pos, LAT, accel=force, tilt_correction=True) - base[2]
+        assert abs(fixed) < 1e-12
+        fixed_biased = nf.heading_from_positions(rates, pos, LAT, accel=biased, tilt_correction=True) - base[2]
+        assert abs(fixed_biased) < 1.5 * math.hypot(*tilt) * 5e-3 / 9.79
+        b = nf.error_budget(pos, psi, LAT, 30.0, nf.NorthFinderErrors(table_tilt=tilt))
+        assert plain == pytest.approx(b.table_tilt, rel=1e-6, abs=1e-15)
+        closed = 0.0 if scheme == "two" else base[0] * base[1] / 2
+        assert plain == pytest.approx(closed, rel=2e-3, abs=1e-15)
+        assert nf.error_budget(pos, psi, LAT, 30.0, nf.NorthFinderErrors(table_tilt=tilt, tilt_corrected=True)
+                               ).table_tilt == 0.0
+        raw = nf.heading_from_positions(rates, pos, LAT) - base[2]
+        unlevelled = nf.error_budget(pos, psi, LAT, 30.0, nf.NorthFinderErrors(table_tilt=tilt, levelled=False))
+        assert raw == pytest.approx(unlevelled.table_tilt, rel=1e-2)
+    eps = nf.tilted_axis_positions(nf.scheme_positions("multi", 8), base[:2]) - nf.scheme_positions("multi", 8)
+    phi = nf.scheme_positions("multi", 8)
+    th, ga = base[:2]
+    approx = (th**2 - ga**2) / 4 * np.sin(2 * phi) - th * ga / 2 * np.cos(2 * phi) + th * ga / 2
+    np.testing.assert_allclose(eps, approx, atol=0.02 * (th**2 + ga**2))
+    with pytest.raises(ValueError, match="accel"):
+        nf.fit_positions(rates, pos, LAT, tilt_correction=True)

@@ -2,9 +2,10 @@
 
 * The opening cell (../shared/NOTEBOOK_STANDARD.md) carries a bilingual title (CJK characters),
   "Learning objectives", "Prerequisites" and "Time".
-* Every ``Claim(...)`` in a code cell is either ``kind="model-check"`` or, when it gives a
-  ``book_value`` other than ``None``, says where in the book that value comes from (``book_ref``):
-  a book value is the book's own number, never our input or fit.
+* Every ``Claim(...)`` in a code cell names its ``source`` as a literal (``"book-text"``,
+  ``"book-heading"`` or ``"fogbook"``; a book source with its ``location``), and a ``book_value`` is a
+  literal number with its ``book_ref`` — never an expression computed by fogbook (the constructor also
+  checks it against ``fogbook/book/book_values.csv``).
 * No ``evaluate`` call passes a literal verdict (a string criterion or ``verdict=``).
 * Notebook 00's text names only notebooks and fogbook paths that exist.
 * An explorer that gives both a static figure and a widget shows the static figure first (the widget's
@@ -26,8 +27,8 @@ ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("*.ipynb"))
 CJK = re.compile(r"[\u3400-\u4dbf\u4e00-\u9fff]")
 OPENING_PARTS = ("Learning objectives", "Prerequisites", "Time")
-#: position of book_value among Claim's positional parameters (section, statement, quantity, condition, book_value)
-BOOK_VALUE_POSITION = 4
+#: the sources a claim may name (fogbook.book.claims.SOURCES)
+SOURCES = ("book-text", "book-heading", "fogbook")
 
 
 def _cells(path: Path):
@@ -53,21 +54,34 @@ def claim_calls(path: Path):
                 yield i, node
 
 
+def _literal(node) -> bool:
+    """A number or string literal (a negative number included), not an expression."""
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        node = node.operand
+    return isinstance(node, ast.Constant)
+
+
 def claim_problems(i: int, call: ast.Call) -> list[str]:
     """What is wrong with one Claim(...) call, judged from its source."""
+    where = f"cell {i}, line {call.lineno}"
     kw = {k.arg: k.value for k in call.keywords if k.arg}
-    kind = kw.get("kind")
-    if isinstance(kind, ast.Constant) and kind.value == "model-check":
-        return []
-    book_value = kw.get("book_value", call.args[BOOK_VALUE_POSITION] if len(call.args) > BOOK_VALUE_POSITION
-                     else None)
-    if book_value is None or (isinstance(book_value, ast.Constant) and book_value.value is None):
-        return []  # "stated without a number"
-    ref = kw.get("book_ref")
-    if ref is None or (isinstance(ref, ast.Constant) and not str(ref.value).strip()):
-        return [f"cell {i}, line {call.lineno}: a book claim with a book_value but no book_ref "
-                f"(say where the book gives it, or make it kind='model-check')"]
-    return []
+    problems = []
+    if len(call.args) > 4:
+        problems.append(f"{where}: pass source, location, book_value ... by keyword, not by position")
+    source = kw.get("source")
+    if not (isinstance(source, ast.Constant) and source.value in SOURCES):
+        problems.append(f"{where}: source= must be one of {SOURCES} as a literal")
+    elif source.value != "fogbook" and "location" not in kw:
+        problems.append(f"{where}: a {source.value} claim needs location= (where in the book)")
+    book_value = kw.get("book_value")
+    if book_value is not None and not (isinstance(book_value, ast.Constant) and book_value.value is None):
+        if not _literal(book_value):
+            problems.append(f"{where}: book_value must be the number printed in the book, written as a literal "
+                            "(never computed by fogbook)")
+        ref = kw.get("book_ref")
+        if ref is None or (isinstance(ref, ast.Constant) and not str(ref.value).strip()):
+            problems.append(f"{where}: a book_value needs book_ref (where the book prints it)")
+    return problems
 
 
 def literal_verdicts(path: Path) -> list[str]:
@@ -98,7 +112,7 @@ def test_opening_cell_has_bilingual_title_objectives_prerequisites_time(path):
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
-def test_every_book_value_is_the_books_or_the_claim_is_a_model_check(path):
+def test_every_claim_names_its_source_and_only_printed_book_values(path):
     problems = [p for i, call in claim_calls(path) for p in claim_problems(i, call)]
     assert problems == []
 
@@ -152,14 +166,18 @@ def _notebook(tmp_path, *sources):
     return path
 
 
-def test_scanner_flags_an_unreferenced_book_value_and_literal_verdicts(tmp_path):
+def test_scanner_flags_missing_sources_computed_book_values_and_literal_verdicts(tmp_path):
     path = _notebook(tmp_path,
-                     "%matplotlib inline\nc = Claim('1.2', 's', 'q', 'c', 0.5)\nc.evaluate(0.5, 'holds')",
-                     "c = Claim('1.2', 's', 'q', 'c', book_value=x, book_ref='')\nc.evaluate(1, verdict='holds')",
-                     "c = Claim('1.2', 's', 'q', 'c', book_value=0.5, book_ref='eq. 1-6')\n"
-                     "c.evaluate(1, within(1, rel=.1))",
-                     "c = Claim('1.2', 's', 'q', 'c', kind='model-check')\nc.evaluate(1, 'holds' if ok else 'no')",
-                     "c = Claim('1.2', 's', 'q', 'c', book_value=None)")
+                     "%matplotlib inline\nc = Claim('1.2', 's', 'q', 'c', 'fogbook')\nc.evaluate(0.5, 'holds')",
+                     "c = Claim('1.2', 's', 'q', 'c', source='book-text', book_value=x, book_ref='')\n"
+                     "c.evaluate(1, verdict='holds')",
+                     "c = Claim('1.2', 's', 'q', 'c', source='book-text', location='eq. 1-6', book_value=-0.5, "
+                     "book_ref='eq. 1-6')\nc.evaluate(1, within(1, rel=.1, why='w'))",
+                     "c = Claim('1.2', 's', 'q', 'c', source='fogbook', kind='model-check')\n"
+                     "c.evaluate(1, 'holds' if ok else 'no')",
+                     "c = Claim('1.2', 's', 'q', 'c', source='guess', book_value=None)")
     problems = [p for i, call in claim_calls(path) for p in claim_problems(i, call)]
-    assert len(problems) == 2 and problems[0].startswith("cell 1") and problems[1].startswith("cell 2")
+    assert [p.split(",")[0] for p in problems] == ["cell 1", "cell 1", "cell 2", "cell 2", "cell 2", "cell 5"]
+    assert "by keyword" in problems[0] and "needs location" in problems[2] and "literal" in problems[3]
+    assert "book_ref" in problems[4] and "source= must be" in problems[5]
     assert [v.split(",")[0] for v in literal_verdicts(path)] == ["cell 1", "cell 2", "cell 4"]

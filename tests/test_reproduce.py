@@ -22,8 +22,8 @@ def write_notebooks(folder):
         new_code_cell("%matplotlib inline\nimport os\nimport matplotlib.pyplot as plt\n"
                       "from fogbook.book.claims import Claim, within"),
         new_code_cell("fig, ax = plt.subplots()\n_ = ax.plot([0, 1], [1, 0])"),
-        new_code_cell("c = Claim('0.1', 'Two plus two is four.', 'sum', 'integers', book_value=4)\n"
-                      "print(c.evaluate(2 + 2, within(4, abs=0.5)))"),
+        new_code_cell("c = Claim('0.1', 'Two plus two is four.', 'sum', 'integers', source='fogbook')\n"
+                      "print(c.evaluate(2 + 2, within(4, abs=0.5, why='integers: any error is at least 1')))"),
         new_code_cell("raise KeyError('allowed')", metadata={"tags": ["raises-exception"]}),
         new_code_cell("print(os.path.basename(os.getcwd()))"),
     ])
@@ -106,9 +106,10 @@ def test_claims_collected_and_printed(run, capsys):
     assert len(ledger) == 1
     rec = ledger[0]
     assert rec["notebook"] == GOOD and rec["section"] == "0.1" and rec["verdict"] == "holds"
-    assert rec["ours"] == 4 and rec["book_text"] == "4"
+    assert rec["ours"] == 4 and rec["book_text"] == "stated without a number" and rec["source"] == "fogbook"
     assert "Two plus two is four." in (build / "claims.html").read_text(encoding="utf-8")
-    assert "1 claim: 1 holds, 0 holds-under-metric, 0 does-not-hold" in out
+    assert "fogbook's own conclusions: 1 claim: 1 holds, 0 holds-under-metric, 0 does-not-hold, 0 undecided" in out
+    assert "recheck: 1 of 1 verdicts reproduced from their stored records" in out
     assert cli.main(["claims", "--build", str(build)]) == 0
     printed = capsys.readouterr().out
     assert GOOD in printed and "§0.1" in printed and "holds" in printed
@@ -251,18 +252,25 @@ def test_gallery_pages_are_offline_and_linked(run):
     assert "角随机游走" in glossary and 'href="html/02-Allan-Variance.html"' in glossary
 
 
-def test_claims_page_splits_book_verdicts_from_model_checks_and_escapes():
+def test_claims_page_keeps_book_verdicts_fogbook_conclusions_and_model_checks_apart_and_escapes():
     from fogbook.book.gallery import claim_anchor, claims_page
 
     records = [
         {"notebook": "02-A", "section": "1.2", "statement": "s <b>", "quantity": "q", "condition": "",
          "book_text": "0.5", "book_value": 0.5, "book_ref": "eq. 1-4", "ours_text": "0.51", "verdict": "holds",
-         "criterion": "within 0.05 relative of 0.5", "note": "x & y", "kind": "book"},
+         "criterion": "within 0.05 relative of 0.5", "why": "printed to 1 digit", "note": "x & y",
+         "kind": "claim", "source": "book-text", "location": "§1.2.2, eq. 1-4"},
+        {"notebook": "05-C", "section": "2.5", "statement": "ours", "quantity": "q", "book_text": "n/a",
+         "ours_text": "1 ± 0.1", "verdict": "undecided", "kind": "claim", "source": "fogbook",
+         "ensembles": {"": {"n": 40, "mean": 1.0, "se": 0.1, "seeds": list(range(40))}}},
         {"notebook": "01-B", "section": "1.1", "statement": "read back", "quantity": "q", "book_text": "model check",
-         "ours_text": "1", "verdict": "holds", "kind": "model-check"},
+         "ours_text": "1", "verdict": "holds", "kind": "model-check", "source": "fogbook"},
     ]
     page = claims_page(records)
-    book, model = page.split("Model checks")
-    assert "s &lt;b&gt;" in book and "x &amp; y" in book and "(eq. 1-4)" in book and "read back" in model
+    book, rest = page.split("fogbook's own conclusions · ")
+    own, model = rest.split("Model checks · ")
+    assert "s &lt;b&gt;" in book and "x &amp; y" in book and "(eq. 1-4)" in book and "§1.2.2, eq. 1-4" in book
+    assert "why: printed to 1 digit" in book and "read back" in model and "n = 40, seeds 0–39" in own
     assert f'href="html/02-A.html#{claim_anchor("1.2", "s <b>")}"' in book
-    assert "1 verdicts on the book's claims (1 holds, 0 holds-under-metric, 0 does-not-hold) and 1 model checks" in page
+    assert "verdicts on the book: 1 claim: 1 holds, 0 holds-under-metric, 0 does-not-hold, 0 undecided" in page
+    assert 'class="undecided"' in own

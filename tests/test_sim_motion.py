@@ -12,6 +12,7 @@ import pytest
 import fogbook.sim as sim
 from fogbook.earth import earth_rate_n, gravity_n, radii, transport_rate_n
 from fogbook.rotation import dcm_from_euler, dcm_from_quat
+from fogbook.strapdown import navigate, position_error_m
 
 LAT = math.radians(39.9)
 
@@ -420,3 +421,78 @@ def test_turntable_base_tilt_bad_inputs():
         sim.turntable([0.0, 1.0], 10.0, 2.0, 10.0, LAT, base_pitch=1.0, pitch=0.6)
     with pytest.raises(ValueError, match="from level"):
         sim.turntable([0.0, 1.0], 10.0, 2.0, 10.0, LAT, base_rate=(0.1, 0.0, 0.0))
+
+
+# ------------------------------------------------------------------------------------ 6-DOF moored ship
+_SHIP = dict(euler0=(0.01, -0.02, 0.7), amplitude=np.radians([4.0, 6.0, 2.0]), period=(8.0, 10.0, 12.0),
+             phase=(0.3, 1.0, 2.0), linear_amplitude=(0.3, 0.4, 0.5), linear_period=(9.0, 11.0, 7.0),
+             linear_phase=(0.5, 1.5, 2.5), lever_arm=(1.0, 2.0, 1.5))
+
+
+def test_body_rate_derivative_matches_numerical_derivative():
+    """d/dt of body_rate_from_euler along a quadratic Euler path, against a central difference (h = 1e-5:
+    truncation ~h^2 = 1e-10)."""
+    rng = np.random.default_rng(3)
+    e, r, a = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+    w = lambda s: sim.motion.body_rate_from_euler(e + r * s + 0.5 * a * s * s, r + a * s)
+    h = 1e-5
+    np.testing.assert_allclose(sim.motion._body_rate_derivative(e, r, a), (w(h) - w(-h)) / (2 * h), atol=1e-9)
+
+
+def test_moored_ship_increments_integrate_back_to_the_truth():
+    """The exact increments of the 6-DOF ship (several degrees of sway, 0.3-0.5 m heave/surge/sway, 2.7 m
+    lever arm), navigated with fogbook.strapdown.navigate from the true initial state, give back the truth's
+    velocity and position; the error is the navigator's own and falls with dt at its order (velocity about
+    third, position second order: ratios 8 and 4 per halving, measured 7.96 and 4.03), so the truth is
+    consistent to far beyond that."""
+    errs = []
+    for fs in (50.0, 100.0):
+        tr = sim.moored_ship(120.0, fs, LAT, **_SHIP)
+        nav = navigate(tr.dtheta, tr.dv, tr.dt, att0=tr.q_bn[0], vel0=tr.vel_n[0], pos0=tr.pos[0], n_samples=2)
+        k = np.arange(0, tr.n + 1, 2)
+        errs.append((np.max(np.abs(nav.vel_n - tr.vel_n[k])),
+                     np.max(np.abs(position_error_m(nav.pos, tr.pos[k]))),
+                     np.max(np.abs(np.degrees(nav.euler - tr.euler[k])))))
+    (v50, p50, a50), (v100, p100, a100) = errs
+    assert v100 < 5e-8 and p100 < 5e-5 and a100 < 1e-7
+    assert 6.0 < v50 / v100 < 10.0
+    assert 3.0 < p50 / p100 < 5.0
+
+
+def test_moored_ship_velocity_is_the_derivative_of_the_position():
+    """Central differences of the geodetic position (in metres) equal the truth velocity to the difference's
+    own truncation, (w dt)^2/6 of the velocity (< 1e-5 m/s at 100 Hz for periods >= 7 s), and the IMU's
+    displacement is the hull's plus C_bn r (independent of the code's derivative formulas)."""
+    tr = sim.moored_ship(30.0, 100.0, LAT, **_SHIP)
+    r_m, r_n = radii(LAT)
+    dpos = np.stack([(tr.pos[2:, 1] - tr.pos[:-2, 1]) * (r_n + tr.pos[1:-1, 2]) * np.cos(tr.pos[1:-1, 0]),
+                     (tr.pos[2:, 0] - tr.pos[:-2, 0]) * (r_m + tr.pos[1:-1, 2]),
+                     tr.pos[2:, 2] - tr.pos[:-2, 2]], axis=1) / (2 * tr.dt)
+    np.testing.assert_allclose(dpos, tr.vel_n[1:-1], atol=2e-5)
+    # angular sway and lever arm only: the IMU moves by C_bn(t) r - C_bn(0) r
+    ang = dict(_SHIP, linear_amplitude=(0.0, 0.0, 0.0))
+    tr = sim.moored_ship(30.0, 10.0, LAT, **ang)
+    C = dcm_from_quat(tr.q_bn)
+    d = C @ np.asarray(_SHIP["lever_arm"])
+    east = (tr.pos[:, 1] - tr.pos[0, 1]) * (r_n + 0.0) * np.cos(LAT)
+    north = (tr.pos[:, 0] - tr.pos[0, 0]) * (r_m + 0.0)
+    np.testing.assert_allclose(np.stack([east, north, tr.pos[:, 2] - tr.pos[0, 2]], 1), d - d[0], atol=1e-6)
+
+
+def test_moored_ship_without_linear_motion_is_ship_sway():
+    """No linear motion and no lever arm: the same increments as ship_sway (rounding: 1e-15 rad, 1e-12 m/s)."""
+    kw = dict(euler0=_SHIP["euler0"], amplitude=_SHIP["amplitude"], period=_SHIP["period"], phase=_SHIP["phase"])
+    a = sim.moored_ship(20.0, 25.0, LAT, **kw)
+    b = sim.ship_sway(20.0, 25.0, LAT, **kw)
+    np.testing.assert_allclose(a.dtheta, b.dtheta, atol=1e-15)
+    np.testing.assert_allclose(a.dv, b.dv, atol=1e-12)
+    np.testing.assert_allclose(a.vel_n, 0.0, atol=1e-15)
+
+
+def test_moored_ship_bad_inputs():
+    with pytest.raises(ValueError, match="linear_amplitude"):
+        sim.moored_ship(10.0, 10.0, LAT, linear_amplitude=(-0.1, 0.0, 0.0))
+    with pytest.raises(ValueError, match="metres"):
+        sim.moored_ship(10.0, 10.0, LAT, lever_arm=(1000.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="period"):
+        sim.moored_ship(10.0, 10.0, LAT, linear_period=(0.0, 1.0, 1.0))

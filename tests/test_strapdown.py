@@ -152,8 +152,8 @@ def test_fast_equals_reference_to_1e_12_relative():
     """navigate equals navigate_reference on a 40 s drive (accelerate, turn, climb, turning deceleration).
 
     Same equations; with 1 s blocks the blocked solver's Picard stop (1e-9 m/s change per pass,
-    remaining ~1e-12) and its third-order frame-rotation sum leave, measured: 2.3e-14 rad,
-    7e-14 relative velocity, 5e-14 relative position; limit 1e-12 each."""
+    remaining ~1e-12) and its third-order frame-rotation sum leave, measured: up to 6.3e-14 rad,
+    2.6e-14 relative velocity, 2.5e-14 relative position; limit 1e-12 each."""
     truth = sim.driven(DRIVE, 100.0, LAT, speed0=5.0)
     for kw in ({}, {"previous": True}, {"n_samples": 1, "vertical": "fixed"}):
         att, vel, pos = reference_minus_fast(truth, block_time=1.0, **kw)
@@ -162,8 +162,9 @@ def test_fast_equals_reference_to_1e_12_relative():
 
 def test_fast_default_blocks_equal_reference():
     """With the default 60 s blocks the frame rotation over a block is summed to third order and the
-    Picard iteration stops at 1e-9 m/s: measured 2.2e-13 rad, 6.3e-12 relative velocity (the vertical
-    channel), 1.0e-12 relative position; limits 1e-12 rad and 2e-11 relative."""
+    Picard iteration stops at 1e-9 m/s: measured 2.2e-14 rad, 9.2e-14 relative velocity, 3.2e-14
+    relative position (before the vertical channel was solved exactly in each pass: 6.3e-12 relative
+    velocity, 1.0e-12 position); limits 1e-12 rad and 2e-11 relative."""
     truth = sim.driven(DRIVE, 100.0, LAT, speed0=5.0)
     att, vel, pos = reference_minus_fast(truth)
     assert att < 1e-12 and vel < 2e-11 and pos < 2e-11
@@ -174,7 +175,7 @@ def test_blocked_solver_equals_reference_at_high_dynamics():
     # turn, at 60 deg latitude (transport rate ~7e-5 rad/s, so the nav frame turns ~5e-3 rad in the
     # block while its rotation axis swings). Summing the frame rotation with only its first
     # commutator term left 3.6e-10 rad, 8e-8 m/s, 1e-6 m here; with the third-order sum, measured
-    # 2.9e-13 rad, 3.7e-13 relative velocity, 1.4e-13 relative position.
+    # 3.1e-13 rad, 3.6e-13 relative velocity, 8.9e-14 relative position.
     segs = [sim.Segment.accelerate(20, 250), sim.Segment.turn(20, np.pi), sim.Segment(20, dheight=500, dheading=-1.5)]
     truth = sim.driven(segs, 50.0, 60 * DEG)
     att, vel, pos = reference_minus_fast(truth)
@@ -230,7 +231,7 @@ def test_steady_turns_third_order_velocity():
 
 def test_block_length_does_not_change_the_solution():
     # 140 s drive with two half turns at 60 deg latitude; blocks of 1 s versus the default 60 s.
-    # Measured differences: 6.3e-7 arcsec, 1.4e-9 m/s, 5.8e-8 m (the true errors are 1.5e-4 arcsec, 4.6e-3 m)
+    # Measured differences: 6.2e-8 arcsec, 5.7e-11 m/s, 4.3e-9 m (the true errors are 1.5e-4 arcsec, 4.6e-3 m)
     segs = [sim.Segment.accelerate(20, 20), sim.Segment.turn(30, np.pi), sim.Segment.cruise(20),
             sim.Segment.turn(30, -np.pi), sim.Segment(40, dspeed=-5, dheading=-1.0)]
     truth = sim.driven(segs, 100.0, 60 * DEG)
@@ -282,6 +283,98 @@ def test_optimal_coning_matches_attitude_module():
     taylor = navigate_truth(truth, truth, n_samples=3, coning="taylor")
     assert isinstance(taylor, NavResult)
     assert np.max(np.abs(nav_errors(taylor, truth).att)) < 1e-3 * ARCSEC
+
+
+# ------------------------------------------------------------------ pieces of the fast kernel
+def test_chunked_attitude_products_equal_a_sequential_product():
+    """The chunked running products of q(phi) (one pass inside chunks, doubling for few chunks) and
+    their per-block combination equal a plain quaternion loop, to the rounding both accumulate:
+    measured 5.6e-16 over 100 cycles (doubling), 7.4e-15 over 9000 and 2.0e-15 over 2100 in chunks of 2
+    (row after row, as 64-cycle chunks of long records), 1.7e-15 for a batch of two; limit 5e-14."""
+    from fogbook.rotation import quat_from_rotvec
+    from fogbook.strapdown import _chunk_node, _chunk_nodes, _chunked_prefix
+
+    rng = np.random.default_rng(3)
+    for m, chunk, lead in ((100, 8, ()), (9000, 8, ()), (2100, 2, ()), (300, 16, (2,))):
+        phi = rng.normal(0.0, 2e-3, lead + (m, 3))
+        inner, before = _chunked_prefix([phi[..., j] for j in range(3)], chunk)
+        q = np.broadcast_to(np.array([1.0, 0.0, 0.0, 0.0]), lead + (4,)).copy()
+        seq = []
+        for r in range(m):
+            q = quat_multiply(q, quat_from_rotvec(phi[..., r, :]))
+            seq.append(q)
+        seq = np.stack(seq, axis=-2)
+        ident = [np.full(lead + (1,), x) for x in (1.0, 0.0, 0.0, 0.0)]
+        r0, r1 = m // 3, m
+        got = np.stack(_chunk_nodes(inner, before, ident, r0, r1, chunk), axis=-1)
+        np.testing.assert_allclose(got, seq[..., r0:r1, :], rtol=0, atol=5e-14)
+        one = np.stack(_chunk_node(inner, before, r0, chunk), axis=-1)[..., 0, :]
+        np.testing.assert_allclose(one, seq[..., r0, :], rtol=0, atol=5e-14)
+
+
+def test_closed_form_start_terms_equal_full_terms():
+    """The first pass's frame terms in closed form (constant zeta: theta_k = k zeta) equal the general
+    evaluation at the constant iterate, to the rounding of the latter's sums over 6000 cycles:
+    measured 4.9e-17 m/s in dd and e (of 0.1 m/s), 4.9e-16 rad in theta (of 3.5e-3 rad)."""
+    from fogbook.strapdown import _comps, _frame_terms, _start_e, _start_terms
+
+    rng = np.random.default_rng(4)
+    B = 6000
+    d = rng.normal(0.0, 1e-3, (3, B)) + np.array([0.0, 0.0, 9.8 * 0.01])[:, None]
+    v0 = [np.array([x]) for x in (12.0, -7.0, 0.5)]
+    L0, h0, T = np.array([0.7]), np.array([250.0]), 0.01
+    s0, c0 = np.sin(L0), np.cos(L0)
+    start = _start_terms(d, v0, s0, c0, h0, T)
+    full = _frame_terms(d, [np.broadcast_to(x, (B,)) for x in v0], np.broadcast_to(s0, (B,)),
+                        np.broadcast_to(c0, (B,)), np.broadcast_to(h0, (B,)), T)
+    np.testing.assert_allclose(np.stack(start.dd), np.stack(full.dd), rtol=0, atol=5e-16)
+    np.testing.assert_allclose(np.stack(_start_e(start)), np.stack(full.e), rtol=0, atol=5e-16)
+    np.testing.assert_allclose(start.theta, full.theta, rtol=0, atol=5e-15)
+    assert len(_comps(start.theta)) == 3
+
+
+def test_vertical_modes_solve_the_trapezoidal_recursion():
+    """The modal sums of the vertical channel reproduce the per-cycle recursion
+    u_k = u_{k-1} + a_k + c (h_k + h_{k-1}) / 2, h_k = h_{k-1} + T (u_k + u_{k-1}) / 2 (each step solved
+    as its 2x2 system) over 6000 cycles of a climb to 13 km at up to 150 m/s, to the rounding of either
+    (the loop adds 1e-16 of h per step): measured 1.7e-13 of the largest speed and 4.6e-12 of the
+    largest height; limits 1e-12 and 2e-11."""
+    from fogbook.strapdown import _vertical_weights
+
+    rng = np.random.default_rng(5)
+    B, T, g1 = 6000, 0.01, -3.08e-6
+    a = rng.normal(0.0, 1e-3, B) + 0.02
+    u0, h0 = 30.0, 8000.0
+    w, up, wp, wq = _vertical_weights(np.array([g1]), T, B)
+    p = np.cumsum(np.concatenate([[u0 + w[0] * h0], a * wp[1:]])) * up
+    q = np.cumsum(np.concatenate([[u0 - w[0] * h0], a * wq[1:]])) / up
+    u_modal, h_modal = 0.5 * (p + q), (p - q) / (2.0 * w[0])
+    c = -g1 * T
+    lhs, rhs = np.array([[1.0, -c / 2], [-T / 2, 1.0]]), np.array([[1.0, c / 2], [T / 2, 1.0]])
+    x, loop = np.array([u0, h0]), [np.array([u0, h0])]
+    for k in range(B):
+        x = np.linalg.solve(lhs, rhs @ x + np.array([a[k], 0.0]))
+        loop.append(x)
+    loop = np.array(loop)
+    assert np.max(np.abs(loop[:, 0] - u_modal)) < 1e-12 * np.max(np.abs(u_modal))
+    assert np.max(np.abs(loop[:, 1] - h_modal)) < 2e-11 * np.max(np.abs(h_modal))
+
+
+def test_small_angle_series_equal_library_functions():
+    """cos/sin of half a cycle's rotation and of a block's latitude offset by their series equal the
+    library functions to rounding (measured 4e-19 for the quaternion, 1.1e-16 for sin and cos)."""
+    from fogbook.rotation import quat_from_rotvec
+    from fogbook.strapdown import _quat_from_rotvec, _sin_cos_near
+
+    rng = np.random.default_rng(6)
+    phi = rng.uniform(-5.7e-3, 5.7e-3, (1000, 3))
+    q = np.stack(_quat_from_rotvec([phi[:, j] for j in range(3)]), axis=-1)
+    np.testing.assert_allclose(q, quat_from_rotvec(phi), rtol=0, atol=1e-15)
+    lat0 = np.array([0.6])
+    lat = lat0 + rng.uniform(-9e-3, 9e-3, 1000)
+    s, c = _sin_cos_near(lat, np.sin(lat0), np.cos(lat0), lat0)
+    np.testing.assert_allclose(s, np.sin(lat), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(c, np.cos(lat), rtol=0, atol=1e-15)
 
 
 def test_result_helpers():

@@ -124,3 +124,26 @@ def test_study_bad_inputs():
         study.fog_to_navigation("fog", LAT)
     with pytest.raises(ValueError, match="quantity"):
         study.design_for_target(1e-3, "yaw", LAT, FogDesign())
+
+
+def test_monte_carlo_static_seeds_give_each_run_its_own_noise():
+    """With seeds=, a run's errors depend on its own seed only, and the normalised squared errors
+    average (sigma_MC / sigma)^2 per quantity."""
+    a = study.monte_carlo_static(0.05, 600.0, LAT, seeds=[11, 12, 13], fs=1.0, n_samples=1)
+    b = study.monte_carlo_static(0.05, 600.0, LAT, seeds=[13, 99], fs=1.0, n_samples=1)
+    assert a.n_runs == 3 and a.seeds == (11, 12, 13) and a.runs.att.shape[0] == 3
+    # the same draws; only the batch navigation's round-off differs with the batch size
+    np.testing.assert_allclose(a.runs.att[2], b.runs.att[0], rtol=0, atol=1e-6 * np.max(np.abs(a.runs.att[2])))
+    cf = arw.static_error_sigma(a.arw, a.t, LAT)
+    for q in arw.QUANTITIES:
+        v = a.normalised_squared_errors(cf, q)
+        assert v.shape == (3, a.t.size) and np.all(np.isnan(v[:, 0]))
+    # the per-run ratios pool to the returned sample sigma
+    sq = a.normalised_squared_errors(cf, "heading")[:, -1]
+    assert np.sqrt(sq.mean()) == pytest.approx(a.errors.heading[-1] / cf.heading[-1], rel=1e-12)
+    with pytest.raises(ValueError, match="one seed per run"):
+        study.monte_carlo_static(0.05, 100.0, LAT, 4, seeds=[1, 2, 3])
+    with pytest.raises(ValueError, match="distinct"):
+        study.monte_carlo_static(0.05, 100.0, LAT, seeds=[1, 1])
+    with pytest.raises(ValueError, match="n_runs or seeds"):
+        study.monte_carlo_static(0.05, 100.0, LAT)

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from fogbook.fault import adaptive_fusion
+from fogbook.sim import StressSpec, simulate_stress_test
 from fogbook.studies.fault import (
+    STRESS_PROFILE,
     bridge_demo,
     clean_channels,
     detection_scenario,
@@ -24,21 +26,80 @@ def scenario():
     return detection_scenario(n_seeds=12, duration_s=150.0, rng=0)
 
 
+def predicted_fusion_weights(ch, cleaned):
+    """Expected inverse-variance fusion weights of ``clean_channels`` output and their standard deviations.
+
+    adaptive_fusion estimates each channel's variance as v = 1/2 var(diff(x)) over the finite
+    differences. Channel i's points are b_j + s_i g_j e_j (true bias b, the simulator's noise profile
+    g_j = sigma_j / noise0, e standard normal), so d_j = mu_j + n_j with mu = diff(b) and n Gaussian with
+    covariance C_jj = s^2 (g_{j+1}^2 + g_j^2), C_{j,j+1} = -s^2 g_{j+1}^2. Hence
+        E v = (tr C / M + var(mu)) / 2,   Var v = (2 tr C^2 + 4 mu_c' C mu_c) / (4 (M - 1)^2)
+    (Gaussian quadratic form; mu_c = mu minus its mean; O(1/M) terms of the mean removal dropped),
+    relative sd r = sqrt(Var v) / E v. The weights w_i = (1/v_i) / sum_k (1/v_k) then have, to first
+    order in the independent relative errors of the v_k, mean w_i = (1/E v_i) / sum(1/E v_k) and
+    Var w_i = w_i^2 [r_i^2 (1 - w_i)^2 + sum_{k != i} w_k^2 r_k^2]. The common bias trend adds the same
+    var(mu)/2 to every v, which pulls the weights a little from the noise-only ratio 16:4:1."""
+    g = simulate_stress_test(StressSpec(noise0_deg_h=1.0, unit_spread=0.0, outlier_prob=0.0), STRESS_PROFILE,
+                             sample_interval=(ch.t_h[1] - ch.t_h[0]) * 3600.0, rng=0).sigma
+    mu_all = np.diff(ch.true_bias)
+    ev, r = [], []
+    for i, s in enumerate(ch.noise_deg_h):
+        ok = np.isfinite(cleaned[i])
+        J = np.flatnonzero(ok[:-1] & ok[1:])
+        M = J.size
+        C = np.diag(s**2 * (g[J + 1] ** 2 + g[J] ** 2))
+        nxt = np.flatnonzero(np.diff(J) == 1)              # d_j and d_{j+1} share the point j+1
+        C[nxt, nxt + 1] = C[nxt + 1, nxt] = -s**2 * g[J[nxt] + 1] ** 2
+        mu = mu_all[J] - mu_all[J].mean()
+        e = 0.5 * (np.trace(C) / M + mu @ mu / (M - 1))
+        var = (2 * np.sum(C * C) + 4 * mu @ C @ mu) / (4 * (M - 1) ** 2)
+        ev.append(e)
+        r.append(np.sqrt(var) / e)
+    u = 1 / np.array(ev)
+    w, r = u / u.sum(), np.array(r)
+    sd = np.array([w[i] * np.sqrt(r[i] ** 2 * (1 - w[i]) ** 2 + sum(w[k] ** 2 * r[k] ** 2 for k in range(w.size) if k != i))
+                   for i in range(w.size)])
+    return w, sd
+
+
 def test_stress_channels_fusion_beats_mean_and_outliers_found():
     """Three channels (noise 0.004/0.008/0.016 deg/h) over three stress steps: Pauta rejection step by
     step with a linear trend finds every planted outlier (11) with at most 5 false rejections of 432
-    points; the fusion weights are within 0.1 of the inverse-variance ratio 16:4:1 (0.76, 0.19, 0.05);
-    the fused RMS error against the true bias is below 0.75 of the plain mean's (measured 0.64)."""
+    points; each fusion weight is within 4 of its predicted standard deviations of its predicted value
+    (``predicted_fusion_weights``: about 0.73 +- 0.07, 0.22 +- 0.06, 0.053 +- 0.017 here, the variance
+    estimates having only ~32 effective degrees of freedom each); the fused RMS error against the true
+    bias is below 0.75 of the plain mean's (measured 0.64)."""
     ch = stress_channels(rng=5)
     cleaned = clean_channels(ch, "pauta", trend_degree=1)
     rejected = np.isnan(cleaned)
     assert np.all(rejected[ch.outlier])
     assert np.sum(rejected & ~ch.outlier) <= 5
     res = adaptive_fusion(cleaned)
-    np.testing.assert_allclose(res.weights, np.array([16, 4, 1]) / 21, atol=0.1)
+    w, sd = predicted_fusion_weights(ch, cleaned)
+    assert np.all(np.abs(res.weights - w) <= 4 * sd), (res.weights, w, sd)
     rms = lambda e: float(np.sqrt(np.mean(e**2)))  # noqa: E731
     mean = np.nanmean(cleaned, axis=0)
     assert rms(res.fused - ch.true_bias) < 0.75 * rms(mean - ch.true_bias)
+
+
+def test_fusion_weights_on_a_long_record_are_the_inverse_variance_ratio():
+    """The same three channels recorded every 2 min instead of 30 min (2160 points each): the bias step
+    between samples is 15 times smaller, so the trend hardly pulls the weights (predicted about 0.766,
+    0.188, 0.046 against 16:4:1 = 0.762, 0.190, 0.048; the rest is which points the cleaning removed
+    from each channel), and the variance estimates have ~15 times more degrees of freedom. Each weight
+    is within 4 predicted standard deviations (predicted_fusion_weights, 0.004-0.016) of its
+    prediction. Weights proportional to the inverse standard deviations (4:2:1, w_3 = 0.14) or equal
+    weights would miss w_3 by more than 20 of them.
+
+    On 40 other seeds at both sample intervals the standardised deviations (observed - predicted)/sd
+    had standard deviation 1.15 and maximum 3.2: the first-order formula leaves out the trimming by
+    the outlier rejection and the rare missed outlier, so 4 predicted sd are about 3.5 actual ones."""
+    ch = stress_channels(sample_interval_s=120.0, rng=6)
+    cleaned = clean_channels(ch, "pauta", trend_degree=1)
+    res = adaptive_fusion(cleaned)
+    w, sd = predicted_fusion_weights(ch, cleaned)
+    assert np.all(np.abs(res.weights - w) <= 4 * sd), (res.weights, w, sd)
+    assert np.abs(np.array([4, 2, 1]) / 7 - w)[2] > 20 * sd[2]
 
 
 def test_grey_gains_reported_for_every_variant():
@@ -97,3 +158,49 @@ def test_bridge_demo_excluding_rejected_fixes_helps():
     d = bridge_demo()
     assert d.max_error("excluded") < 0.5 * d.max_error("raw")
     assert d.check.alarm.any()
+
+
+def test_detection_runs_from_stated_seeds():
+    """seeds= / gnss_seeds= fix every run's generators: the same seeds give the same statistics, one
+    changed GNSS seed changes only that run, and bad seed lists are refused."""
+    from fogbook.studies.fault import detection_scenario as make
+
+    sc = make(seeds=(3, 4, 5), duration_s=150.0)
+    assert list(sc.seeds) == [3, 4, 5] and sc.ins_pos.shape[0] == 3
+    a = detection_study(sc, "step", 5.0, gnss_seeds=(10, 11, 12))
+    b = detection_study(sc, "step", 5.0, gnss_seeds=(10, 11, 12))
+    c = detection_study(sc, "step", 5.0, gnss_seeds=(10, 11, 99))
+    np.testing.assert_array_equal(a.stats["hybrid"], b.stats["hybrid"])
+    np.testing.assert_array_equal(a.stats["chi2"][:2], c.stats["chi2"][:2])
+    assert not np.array_equal(a.stats["chi2"][2], c.stats["chi2"][2])
+    with pytest.raises(ValueError, match="one seed per run"):
+        detection_study(sc, "step", 5.0, gnss_seeds=(10, 11))
+    with pytest.raises(ValueError, match="distinct"):
+        make(seeds=(3, 3), duration_s=150.0)
+
+
+def test_trend_prediction_rmse_between_matches_rmse_after():
+    """rmse_between(change, change + 4 steps) is the study's own rmse_after; the whole range is rmse."""
+    from fogbook.studies.fault import trend_prediction_study
+
+    x = 1.0 + 0.02 * np.arange(36) + np.where(np.arange(36) >= 20, 0.05 * (np.arange(36) - 20), 0.0)
+    p = trend_prediction_study(x, steps=3, window=6, change=12)
+    assert p.rmse_between(12, 24) == pytest.approx(p.rmse_after)
+    assert p.rmse_between(0, 36) == pytest.approx(p.rmse)
+    with pytest.raises(ValueError, match="no forecasts"):
+        p.rmse_between(40, 50)
+
+
+def test_step_tracking_study():
+    """An 8-sigma jump: the converged KF (gain ~0.01) is still more than 1 sigma off 100 steps later in every
+    run; the strong tracking KF is within 1 sigma at once, its error RMS after the jump below 0.2 of the KF's
+    (measured ~0.07) and above the KF's before it (it reacts to noise). Same seeds, same runs."""
+    from fogbook.studies.fault import step_tracking_study
+
+    s = step_tracking_study((0, 1, 2, 3))
+    assert np.all(s.settle("kf") == 100) and np.all(s.settle("stkf") < 5)
+    assert np.all(s.rms_ratio(100, 130) < 0.2) and np.mean(s.rms_ratio(50, 100)) > 1.0
+    np.testing.assert_array_equal(step_tracking_study((2, 3)).stkf, s.stkf[2:])
+    assert s.lam.shape == s.z.shape == (4, 200) and np.all(s.lam >= 1.0)
+    with pytest.raises(ValueError, match="onset"):
+        step_tracking_study((0, 1), n=50, onset=60)

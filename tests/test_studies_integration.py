@@ -60,3 +60,17 @@ def test_study_bad_inputs():
         si.gyro_model_navigation_study(sigma_deg_h=0.0)
     with pytest.raises(ValueError, match="tc_s"):
         si.gyro_model_navigation_study(tc_s=-1.0)
+
+
+def test_seeded_runs_equal_the_one_run_study(nav_study):
+    """seeds=: run k is the one-run study with rng=seeds[k] (all runs through the batched filter); the per-run
+    statistics pool to the study's own."""
+    s = si.gyro_model_navigation_study(sigma_deg_h=2.0, tc_s=100.0, outage=(400.0, 520.0), fs=10.0, seeds=(0, 1))
+    assert s.seeds == (0, 1)
+    for k in nav_study.nav_nees:
+        assert s.run_nees(k)[0] == pytest.approx(nav_study.mean_nees(k), rel=1e-9)
+        assert s.run_outage_drift(k)[0] == pytest.approx(nav_study.outage_drift(k), rel=1e-9)
+        assert s.run_inside_3sigma(k)["position"][0] == nav_study.inside_3sigma(k)["position"]
+        assert s.mean_nees(k) == pytest.approx(np.mean(s.run_nees(k)), rel=1e-12)
+    with pytest.raises(ValueError, match="seeds"):
+        si.gyro_model_navigation_study(seeds=(3, 3))

@@ -12,7 +12,7 @@ import pytest
 
 from fogbook import northfinder as nf
 from fogbook.allan import allan_deviation
-from fogbook.earth import earth_rate_n
+from fogbook.earth import earth_rate_n, gravity_n
 from fogbook.rotation import dcm_from_euler, euler_from_dcm
 from fogbook.sim import AccelSpec, FogSpec, misalignment_matrix, simulate_gyro_error
 from fogbook.studies import northfinder as st
@@ -193,7 +193,8 @@ def test_tilted_base_is_levelled_to_second_order(scheme, n, n_gyros):
     (computed here with fogbook.rotation), a reading error Omega_N cos(psi + phi_j + alpha_k) eps_j. Reference:
     the budget's first-order weights on that error (rel 1e-3; seen 1e-5), 0 for 0/180 deg (eps = 0 there:
     |error| < 1e-12); below theta_b^2 + gamma_b^2 and quartered when the tilt is halved (rel 1e-3) — second
-    order, a term error_budget does not carry. Without levelling the tilt acts as the horizontal rate
+    order; error_budget carries it as its table_tilt term (rel 1e-3), and fit_positions(tilt_correction=True)
+    removes it (|error| < 1e-12 rad). Without levelling the tilt acts as the horizontal rate
     v = Omega_U (-gamma_b, theta_b) (the axis's lean times the vertical Earth rate), i.e. the budget's
     base_motion term with that v (first order: 3 %; 6 % for the single gyro at 0/180 deg, whose
     1 / cos(psi + phi_1 + alpha) gain makes its second-order terms larger)."""
@@ -215,12 +216,21 @@ def test_tilted_base_is_levelled_to_second_order(scheme, n, n_gyros):
         assert run.error == pytest.approx(expect, rel=1e-3)
         assert abs(run.error) < tb**2 + gb**2
         assert run.error / runs[1].error == pytest.approx(4.0, rel=1e-3)
+    budget = nf.error_budget(run.positions, psi, LAT, 30.0, st.errors_from_specs(FogSpec(), AccelSpec(), n_gyros,
+                             table_tilt=TILT), gap=7.0, n_gyros=n_gyros)
+    assert run.error == pytest.approx(budget.table_tilt, rel=1e-3, abs=1e-12)
+    corrected = st.simulate(scheme, psi, FogSpec(), AccelSpec(), 30.0, LAT, 3, n_gyros=n_gyros, n_positions=n,
+                            base_pitch=tb, base_roll=gb, tilt_correction=True)
+    assert abs(corrected.error) < 1e-12
     raw = st.simulate(scheme, psi, FogSpec(), AccelSpec(), 30.0, LAT, 3, n_gyros=n_gyros, n_positions=n,
                       base_pitch=tb, base_roll=gb, level=False)
     omega_u = float(earth_rate_n(LAT)[2])
     b = nf.error_budget(raw.positions, psi, LAT, 30.0, nf.NorthFinderErrors(base_rate_en=(-omega_u * gb, omega_u * tb)),
                         gap=7.0, n_gyros=n_gyros)
     assert raw.error == pytest.approx(b.base_motion, rel=0.06 if (scheme, n_gyros) == ("two", 1) else 0.03)
+    unlevelled = nf.error_budget(raw.positions, psi, LAT, 30.0, nf.NorthFinderErrors(table_tilt=TILT, levelled=False),
+                                 gap=7.0, n_gyros=n_gyros)
+    assert raw.error == pytest.approx(unlevelled.table_tilt, rel=0.06 if (scheme, n_gyros) == ("two", 1) else 0.01)
 
 
 @pytest.mark.parametrize("n_gyros", [1, 2])
@@ -308,3 +318,163 @@ def test_magnetic_rate_closed_form_and_unrepresentable_sensitivities():
         st.simulate("four", 0.0, FogSpec(), AccelSpec(), 10.0, LAT, 1, base_rate_en=[0.0, 1e-8, 0.0])
     with pytest.raises(ValueError, match="base_pitch .*degrees"):
         st.simulate("four", 0.0, FogSpec(), AccelSpec(), 10.0, LAT, 1, base_pitch=2.0)
+
+
+# ------------------------------------------------------------------------------------ accelerometer layout, seeds
+ACCEL_BIAS_UG = (500.0, -300.0)
+
+
+@pytest.mark.parametrize("n_gyros", [1, 2])
+@pytest.mark.parametrize("scheme,n", SCHEMES)
+def test_base_fixed_accelerometer_bias_matches_closed_form(scheme, n, n_gyros):
+    """Accelerometers on the base (simulate(accel_on_table=False)), biases (500, -300) ug, noise-free: the bias is a
+    tilt error fixed in n, not cancelled. The run's error equals the budget's accel_bias term (rel 1e-3: first order
+    in a 5e-4 rad tilt error) and, except for the single gyro at 0/180 deg (whose weights see only one axis), the
+    closed form -tan L (b_x cos psi - b_y sin psi) / g, of size tan L |b| / g (rel 1e-3). The same accelerometers on
+    the table leave only the second order (below the square of the tilt error)."""
+    psi = math.radians(63.0)
+    accel = [AccelSpec(bias_ug=b) for b in ACCEL_BIAS_UG]
+    bx, by = (b * 9.80665e-6 for b in ACCEL_BIAS_UG)
+    g = float(np.linalg.norm(gravity_n(LAT)))
+    closed = -math.tan(LAT) * (bx * math.cos(psi) - by * math.sin(psi)) / g
+    kw = dict(n_gyros=n_gyros, n_positions=n)
+    base = st.simulate(scheme, psi, FogSpec(), accel, 30.0, LAT, 3, accel_on_table=False, **kw)
+    b = nf.error_budget(base.positions, psi, LAT, 30.0, st.errors_from_specs(FogSpec(), accel, n_gyros,
+                        accel_on_table=False), gap=7.0, n_gyros=n_gyros)
+    assert abs(base.error) > 1e-5
+    assert base.error == pytest.approx(b.accel_bias, rel=1e-3)
+    if not (scheme == "two" and n_gyros == 1):
+        assert base.error == pytest.approx(closed, rel=1e-3)
+    table = st.simulate(scheme, psi, FogSpec(), accel, 30.0, LAT, 3, **kw)
+    assert abs(table.error) < (500e-6 * 9.80665 / 9.79) ** 2
+    assert base.accel.shape == (base.positions.size, 2)
+
+
+@pytest.mark.parametrize("n_gyros", [1, 2])
+@pytest.mark.parametrize("scheme,n", SCHEMES)
+def test_base_fixed_accelerometers_level_a_tilted_base_like_table_ones(scheme, n, n_gyros):
+    """Ideal accelerometers on the base of a tilted table axis (0.5, -0.3 deg): rotated into each position they level
+    the gyros exactly as accelerometers on the table do (same heading error to 1e-12 rad, the O(tilt^2) yaw effect);
+    without the rotation (levelling every position with the base reading as it is) the tilt would leak as Omega_U x
+    tilt. A table-top tilt is not seen by base accelerometers (documented), so none is used here."""
+    psi, (tb, gb) = math.radians(-128.0), TILT
+    kw = dict(n_gyros=n_gyros, n_positions=n, base_pitch=tb, base_roll=gb)
+    table = st.simulate(scheme, psi, FogSpec(), AccelSpec(), 30.0, LAT, 1, **kw)
+    base = st.simulate(scheme, psi, FogSpec(), AccelSpec(), 30.0, LAT, 1, accel_on_table=False, **kw)
+    assert base.error == pytest.approx(table.error, abs=1e-12)
+    np.testing.assert_allclose(base.accel, table.accel, atol=1e-9)
+
+
+@pytest.mark.parametrize("scheme,n", SCHEMES)
+def test_base_fixed_accelerometer_noise_monte_carlo(scheme, n):
+    """Base accelerometers with biases (500, -300) ug and white noise 300 ug/sqrt(Hz): Monte Carlo (400 runs) std within
+    12 % of the budget's accel_noise term (the white noise is isotropic, so the layout does not change it), mean within
+    4 standard errors + 1 % of the budget's accel_bias term."""
+    psi = math.radians(41.0)
+    accel = [AccelSpec(bias_ug=b, vrw_ug_sqrt_hz=300.0) for b in ACCEL_BIAS_UG]
+    mc = st.monte_carlo(scheme, psi, FogSpec(), accel, 40.0, LAT, N_RUNS, 16, n_positions=n, fs=2.0,
+                        accel_on_table=False)
+    assert abs(mc.budget.accel_bias) > 1e-4
+    assert mc.std == pytest.approx(mc.budget.accel_noise, rel=RANDOM_TOL)
+    assert _mean_ok(mc, mc.budget.accel_bias, scheme, 2)
+
+
+def test_monte_carlo_seeds_give_each_run_its_own_stream():
+    """seeds=: run k draws from seeds[k] alone, so a run's error does not depend on the other seeds and equals
+    simulate() with that seed (both layouts; with the 12-state filter too); n_runs may be omitted or must match;
+    the filter refuses base accelerometers; the layout flag must be a bool."""
+    gyro, accel = FogSpec(arw_deg_sqrt_h=0.005), AccelSpec(bias_ug=200.0, vrw_ug_sqrt_hz=50.0)
+    for on_table in (True, False):
+        a = st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0, seeds=(5, 6, 7), accel_on_table=on_table)
+        b = st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, 2, fs=2.0, seeds=[6, 9], accel_on_table=on_table)
+        one = st.simulate("four", 0.4, gyro, accel, 20.0, LAT, 6, fs=2.0, accel_on_table=on_table)
+        assert a.seeds == (5, 6, 7) and b.seeds == (6, 9)
+        assert a.errors[1] == b.errors[0] == pytest.approx(one.error, rel=1e-12, abs=1e-15)
+    models = st.calibrate_models(gyro, accel, LAT, 100.0, 2.0, 4)
+    k1 = st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0, seeds=(3, 4), models=models)
+    k2 = st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0, seeds=(4, 8), models=models)
+    assert k1.errors_kf[1] == k2.errors_kf[0]
+    assert st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, 3, 11, fs=2.0).seeds is None
+    with pytest.raises(ValueError, match="one seed per run"):
+        st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, 3, fs=2.0, seeds=(1, 2))
+    with pytest.raises(ValueError, match="n_runs or seeds"):
+        st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0)
+    with pytest.raises(ValueError, match="distinct"):
+        st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0, seeds=(1, 1))
+    with pytest.raises(ValueError, match="accel_on_table"):
+        st.monte_carlo("four", 0.4, gyro, accel, 20.0, LAT, None, fs=2.0, seeds=(1, 2), models=models,
+                       accel_on_table=False)
+    with pytest.raises(TypeError, match="accel_on_table"):
+        st.simulate("four", 0.4, gyro, accel, 20.0, LAT, 1, accel_on_table="base")
+
+
+# ------------------------------------------------------------------------------------ table index error and tilt
+ARW_TINY = 0.0001      # deg/sqrt(h): a 1-sigma error of a few arcsec, so 400 runs resolve arcsec-size terms
+INDEX = np.radians(np.array([0.0, 12.0, -25.0, 18.0]) / 3600.0)   # rad: a fixed index error per position
+
+
+@pytest.mark.parametrize("n_gyros", [1, 2])
+def test_index_error_monte_carlo_matches_budget(n_gyros):
+    """Four positions, a fixed index error (0, 12, -25, 18) arcsec (the estimator uses the nominal angles) under ARW
+    0.0001 deg/sqrt(h): a noise-free run's error equals the budget's index_error term (rel 1e-3), for two gyros the mean
+    index error (rel 1e-3); the Monte Carlo (400 runs) std within 12 % of the ARW term and mean within 4 standard
+    errors + 1 % of the index term."""
+    psi = math.radians(41.0)
+    run = st.simulate("four", psi, FogSpec(), AccelSpec(), 40.0, LAT, 1, n_gyros=n_gyros, index_error=INDEX, fs=2.0)
+    b = nf.error_budget(run.positions, psi, LAT, 40.0, st.errors_from_specs(FogSpec(), AccelSpec(), n_gyros,
+                        index_error=INDEX), gap=7.0, n_gyros=n_gyros)
+    assert run.error == pytest.approx(b.index_error, rel=1e-3)
+    if n_gyros == 2:
+        assert run.error == pytest.approx(np.mean(INDEX), rel=1e-3)
+    mc = st.monte_carlo("four", psi, FogSpec(arw_deg_sqrt_h=ARW_TINY), AccelSpec(), 40.0, LAT, N_RUNS, 17,
+                        n_gyros=n_gyros, index_error=INDEX, fs=2.0)
+    assert mc.budget.index_error == pytest.approx(b.index_error, rel=1e-12)
+    assert mc.std == pytest.approx(mc.budget.arw, rel=RANDOM_TOL)
+    assert _mean_ok(mc, mc.budget.index_error, "four", n_gyros)
+
+
+@pytest.mark.parametrize("scheme,n", SCHEMES)
+def test_random_index_error_monte_carlo_matches_budget(scheme, n):
+    """Independent random index errors of 20 arcsec rms per position, drawn afresh for each of 300 runs (seeds
+    0-299, through simulate) with ARW 0.0001 deg/sqrt(h): the mean of (error / budget total)^2 lies within
+    4 x sqrt(2/300) = 0.33 of 1 (its standard error for a normal error is sqrt(2/n)); the budget's index_noise term
+    is 20 arcsec / sqrt(P) for two gyros."""
+    psi, sigma = math.radians(-66.0), math.radians(20.0 / 3600.0)
+    gyro = FogSpec(arw_deg_sqrt_h=ARW_TINY)
+    positions = nf.scheme_positions(scheme, n)
+    b = nf.error_budget(positions, psi, LAT, 40.0, st.errors_from_specs(gyro, AccelSpec(), index_noise=sigma), gap=7.0)
+    assert b.index_noise == pytest.approx(sigma / math.sqrt(positions.size), rel=1e-12)
+    ratios = []
+    for seed in range(300):
+        gen = np.random.default_rng(seed)
+        run = st.simulate(scheme, psi, gyro, AccelSpec(), 40.0, LAT, gen, n_positions=n, fs=2.0,
+                          index_error=gen.normal(0.0, sigma, positions.size))
+        ratios.append((run.error / b.total) ** 2)
+    assert abs(np.mean(ratios) - 1.0) < 4 * math.sqrt(2 / 300)
+
+
+@pytest.mark.parametrize("scheme,n", SCHEMES)
+def test_table_tilt_monte_carlo_matches_budget(scheme, n):
+    """Table axis tilted by (0.6, -0.35) deg, ARW 0.0001 deg/sqrt(h), 400 runs on seeds 0-399: the budget of monte_carlo
+    carries the levelled tilt's second-order term (5.8 arcsec here for P >= 3, 0 at 0/180 deg); the mean error lies
+    within 4 standard errors + 1 % of it; with tilt_correction on the same seeds the mean lies within 4 standard
+    errors of 0 and the paired difference (plain - corrected) equals the term (rel 2 %: the corrected fit also uses
+    the noisy accelerometer tilt, here noise-free, so the difference is nearly deterministic)."""
+    psi, tilt = math.radians(35.0), (math.radians(0.6), math.radians(-0.35))
+    kw = dict(n_positions=n, base_pitch=tilt[0], base_roll=tilt[1], fs=2.0, seeds=range(N_RUNS))
+    gyro = FogSpec(arw_deg_sqrt_h=ARW_TINY)
+    plain = st.monte_carlo(scheme, psi, gyro, AccelSpec(), 40.0, LAT, None, **kw)
+    fixed = st.monte_carlo(scheme, psi, gyro, AccelSpec(), 40.0, LAT, None, tilt_correction=True, **kw)
+    term = plain.budget.table_tilt
+    assert fixed.budget.table_tilt == 0.0
+    if scheme == "two":
+        assert abs(term) < 1e-12
+    else:
+        assert abs(term) > 2e-5
+        assert np.mean(plain.errors - fixed.errors) == pytest.approx(term, rel=0.02)
+    assert _mean_ok(plain, term, scheme, 2)
+    assert _mean_ok(fixed, 0.0, scheme, 2)
+    with pytest.raises(ValueError, match="level=True"):
+        st.simulate(scheme, psi, gyro, AccelSpec(), 40.0, LAT, 1, n_positions=n, level=False, tilt_correction=True)
+    with pytest.raises(ValueError, match="one entry per position"):
+        st.simulate(scheme, psi, gyro, AccelSpec(), 40.0, LAT, 1, n_positions=n, index_error=[0.0] * 9)

@@ -75,3 +75,18 @@ def test_warm_up_simulates_every_amplitude_position():
     n_cached = len(ex._cache)
     ex.update(amplitude_deg=7.5, align_time_s=50.0)
     assert len(ex._cache) == n_cached       # a slider move simulates nothing
+
+
+def test_moving_base_figures():
+    """The §5.4.1 and §5.5 figures draw from small studies (one line per variant, a panel per ensemble,
+    RMS and two predictions per axis)."""
+    names = ("velocity Wahba (present)", "position + offset + low-pass")
+    c = study.coarse_motion_study((0, 1), (60.0, 120.0), variants=names)
+    fig = va.fig_moving_base_coarse(c)
+    assert isinstance(fig, Figure) and len(fig.axes[0].get_lines()) == 2
+    e = study.moving_base_ensemble((0, 1), duration=300.0)
+    fig = va.fig_moving_base_ensemble({"robust": e, "again": e})
+    assert len(fig.axes) == 2
+    h = study.navigation_after_self_alignment((0, 1), nav_time=300.0, align_time=300.0, gnss_time=10.0, gnss_runs=2)
+    fig = va.fig_hand_over(h)
+    assert len(fig.axes) == 2 and len(fig.axes[0].get_lines()) == 2 + 3

@@ -5,9 +5,12 @@
                                                   real-browser tests alone (without args)
 
 Each creates (once) and reuses a virtual environment in ``.venv`` and installs fogbook into it
-(editable, with the ``test`` extra), reinstalling only when ``pyproject.toml`` is newer than the
-stamp file ``.venv/.fogbook-installed``. Only the standard library is used here, so any Python
->= 3.10 can run it; ``tools/run.sh`` is a thin wrapper for shells that prefer ``bash``.
+(editable, with the ``notebooks`` and ``test`` extras, plus any named in ``FOGBOOK_EXTRAS``, e.g.
+``FOGBOOK_EXTRAS=course,browser``). The stamp file ``.venv/.fogbook-installed`` records the extras
+installed; fogbook is installed again when ``pyproject.toml`` is newer than the stamp or when an extra
+asked for is not recorded there (the set only grows: extras installed before are kept up to date).
+Only the standard library is used here, so any Python >= 3.10 can run it; ``tools/run.sh`` is a thin
+wrapper for shells that prefer ``bash``.
 """
 from __future__ import annotations
 
@@ -20,6 +23,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 VENV = ROOT / ".venv"
 STAMP_NAME = ".fogbook-installed"
+#: extras every checkout installs: the notebooks (and their sliders, `fogbook reproduce`) and the test suite
+BASE_EXTRAS = ("notebooks", "test")
 USAGE = "usage: python tools/run.py {reproduce|test} [args]"
 
 
@@ -29,30 +34,56 @@ def venv_python(venv_dir: Path = VENV, *, windows: bool | None = None) -> Path:
     return venv_dir / ("Scripts/python.exe" if windows else "bin/python")
 
 
-def needs_install(venv_dir: Path = VENV, pyproject: Path = ROOT / "pyproject.toml") -> bool:
-    """True on first use or when ``pyproject.toml`` changed since the last install."""
+def _split(text: str) -> list[str]:
+    return [e.strip() for e in text.replace("\n", ",").split(",") if e.strip()]
+
+
+def installed_extras(venv_dir: Path = VENV) -> set[str]:
+    """The extras recorded in the stamp file by the last install (none when there is no stamp, or for an
+    empty stamp as written before the extras were recorded)."""
     stamp = venv_dir / STAMP_NAME
-    return not stamp.is_file() or pyproject.stat().st_mtime > stamp.stat().st_mtime
+    return set(_split(stamp.read_text(encoding="utf-8"))) if stamp.is_file() else set()
+
+
+def record_install(venv_dir: Path, extras_installed: str) -> None:
+    """Write the stamp file: the comma list of extras just installed."""
+    (venv_dir / STAMP_NAME).write_text(",".join(dict.fromkeys(_split(extras_installed))) + "\n", encoding="utf-8")
+
+
+def needs_install(venv_dir: Path = VENV, pyproject: Path = ROOT / "pyproject.toml", wanted: str | None = None) -> bool:
+    """True on first use, when ``pyproject.toml`` changed since the last install, or when an extra of
+    ``wanted`` (comma list; default :func:`extras`) is not among those the stamp records."""
+    stamp = venv_dir / STAMP_NAME
+    if not stamp.is_file() or pyproject.stat().st_mtime > stamp.stat().st_mtime:
+        return True
+    return not set(_split(extras() if wanted is None else wanted)) <= installed_extras(venv_dir)
 
 
 def extras() -> str:
-    """The optional extras to install: ``test`` always, plus any named in ``FOGBOOK_EXTRAS`` (comma list)."""
-    names = ["test"] + [e.strip() for e in os.environ.get("FOGBOOK_EXTRAS", "").split(",") if e.strip()]
+    """The optional extras to install: ``notebooks`` and ``test`` always, plus any named in
+    ``FOGBOOK_EXTRAS`` (comma list)."""
+    names = [*BASE_EXTRAS, *_split(os.environ.get("FOGBOOK_EXTRAS", ""))]
     return ",".join(dict.fromkeys(names))
 
 
-def ensure_environment(venv_dir: Path = VENV) -> Path:
+def install_extras(venv_dir: Path = VENV) -> str:
+    """The extras an install now gives: those asked for, then those installed before (kept up to date)."""
+    return ",".join(dict.fromkeys([*_split(extras()), *sorted(installed_extras(venv_dir))]))
+
+
+def ensure_environment(venv_dir: Path = VENV, pyproject: Path = ROOT / "pyproject.toml") -> Path:
     """Create the virtual environment and install fogbook into it when needed; return its python."""
     python = venv_python(venv_dir)
     if not python.exists():
         print(f"creating {venv_dir.name}/ (first run) ...", flush=True)
         venv.EnvBuilder(with_pip=True).create(venv_dir)
         subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--upgrade", "pip"], check=True)
-    if needs_install(venv_dir):
-        print("installing fogbook and its dependencies into .venv/ ...", flush=True)
-        subprocess.run([str(python), "-m", "pip", "install", "--quiet", "-e", f".[{extras()}]"],
+    if needs_install(venv_dir, pyproject):
+        todo = install_extras(venv_dir)
+        print(f"installing fogbook[{todo}] into {venv_dir.name}/ ...", flush=True)
+        subprocess.run([str(python), "-m", "pip", "install", "--quiet", "-e", f".[{todo}]"],
                        check=True, cwd=ROOT)
-        (venv_dir / STAMP_NAME).touch()
+        record_install(venv_dir, todo)
     return python
 
 

@@ -3,10 +3,10 @@
     python tools/wheelhouse.py requirements > requirements-lab.txt   # the full list, from pyproject.toml
     python tools/wheelhouse.py download wheelhouse/                  # pip download every wheel into it
     # copy wheelhouse/ and the repository to the lab machines, then on each:
-    python -m pip install --no-index --find-links wheelhouse/ -e ".[test]"
+    python -m pip install --no-index --find-links wheelhouse/ -e ".[notebooks,test]"
 
-The list is read from ``pyproject.toml`` (dependencies plus the ``test`` extra, and any extras named
-with ``--extras course``), so it cannot drift from what fogbook declares. Build the wheelhouse on the
+The list is read from ``pyproject.toml`` (dependencies plus the ``notebooks`` and ``test`` extras, or the
+extras named with ``--extras notebooks,test,course``), so it cannot drift from what fogbook declares. Build the wheelhouse on the
 same OS and Python version as the lab machines (wheels are platform-specific).
 """
 from __future__ import annotations
@@ -24,7 +24,7 @@ except ModuleNotFoundError:  # Python 3.10
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def requirements(extras: tuple[str, ...] = ("test",), pyproject: Path = ROOT / "pyproject.toml") -> list[str]:
+def requirements(extras: tuple[str, ...] = ("notebooks", "test"), pyproject: Path = ROOT / "pyproject.toml") -> list[str]:
     """Every requirement string fogbook declares: its dependencies plus ``extras``."""
     project = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]
     optional = project.get("optional-dependencies", {})
@@ -44,7 +44,7 @@ def download_command(target: Path, reqs: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python tools/wheelhouse.py", description=__doc__.splitlines()[0])
-    parser.add_argument("--extras", default="test", help="comma list of extras (default: test)")
+    parser.add_argument("--extras", default="notebooks,test", help="comma list of extras (default: notebooks,test)")
     sub = parser.add_subparsers(dest="cmd", required=True)
     sub.add_parser("requirements", help="print the requirement list")
     dl = sub.add_parser("download", help="pip download every wheel into a folder")

@@ -1,72 +1,82 @@
-"""Claim ledger: state a conclusion of the book, compute it, record a verdict.
+"""Claim ledger: state a conclusion, say where it comes from, compute it, record a verdict.
 
-A notebook states one of the book's conclusions as a :class:`Claim` (the book
-section, the claim in our own words, the quantity that tests it and the condition
-under which it should hold), computes that quantity with fogbook, and records a
-verdict with :meth:`Claim.evaluate`:
+A notebook states a conclusion as a :class:`Claim`: the section, the statement in our own words, the
+quantity that tests it, the condition, and its **source**:
 
-``"holds"``
-    our number supports the claim as stated;
-``"holds-under-metric"``
-    it holds only under a stated metric or condition (say which in ``note``);
-``"does-not-hold"``
-    our number contradicts the claim (say why in ``note``).
+``"book-text"``
+    the statement is in what we have of the book (TOC, preface, chapter 1): ``location`` gives the place,
+    e.g. ``"§1.2.3, eq. 1-9"`` or ``"preface ¶4 (chapter 4 summary)"``;
+``"book-heading"``
+    only a section title says it: ``location`` quotes the title and ``reading`` says what fogbook reads
+    into it;
+``"fogbook"``
+    our own conclusion, not the book's.
 
-``print(claim)`` gives a fixed-format block (numbers at a fixed number of
-significant digits) meant for a cell tagged ``nbval-check-output``::
+Only ``book-text`` and ``book-heading`` claims are verdicts on the book. A check that holds by
+construction (the simulator's input read back, a law built into the model) is ``kind="model-check"``
+with source ``"fogbook"``. ``book_value`` is only ever a number printed in the book: it must be listed,
+with its place, in ``book_values.csv`` beside this module, and a claim that names any other value is
+refused.
 
-    claim §1.2.4 [holds]: The Allan curve separates ARW from bias instability.
-      quantity : fitted ARW coefficient N
-      condition: 2 h static record at 100 Hz
-      book     : 0.005 deg/sqrt(h)
-      ours     : 0.00498 deg/sqrt(h)
-      note     : least-squares fit on the -1/2 slope
+The notebook computes the quantity with fogbook and records a verdict with :meth:`Claim.evaluate` and a
+criterion from :mod:`fogbook.book.criteria` (``within``, ``at_most``, ``below``, ``ranking``,
+``by_metric`` ...), each with ``why=``: the reason for its tolerance, fixed before the result. A random
+result is an :class:`~fogbook.book.ensemble.Ensemble` over stated seeds (:func:`seed_set`), judged by its
+confidence interval: ``holds``, ``does-not-hold``, or ``undecided`` when the interval straddles the
+boundary (with the number of runs that would decide it).
 
-When the environment variable ``FOGBOOK_CLAIMS_FILE`` names a file, every
-evaluation appends one JSON object per line to it (with the notebook name from
-``FOGBOOK_NOTEBOOK`` when set); ``fogbook reproduce`` sets both and collects the
+``print(claim)`` gives a fixed-format block (numbers at a fixed number of significant digits) meant for a
+cell tagged ``nbval-check-output``::
+
+    claim §1.2.3 [does-not-hold] (book-text: §1.2.3, eq. 1-9): The relative error ...
+      quantity : ...
+      book     : stated without a number
+      ours     : 0.221 ± 0.0032
+      runs     : n = 40, seeds 0-39 (mean ± standard error; 95% t-interval judged)
+      criterion: within 0.3 relative of 0.183
+      why      : ...
+
+When the environment variable ``FOGBOOK_CLAIMS_FILE`` names a file, every evaluation appends one JSON
+object per line to it (with the notebook name from ``FOGBOOK_NOTEBOOK``): the measured value(s), the
+criterion's parameters, seeds and source, so that :func:`recheck` (``fogbook claims --recheck``)
+recomputes every verdict from the stored record. ``fogbook reproduce`` sets both variables and collects the
 ledger of all notebooks into ``build/claims.json`` and ``build/claims.html``.
-Nothing is written when the variable is unset.
 """
 from __future__ import annotations
 
+import csv
 import json
 import math
 import numbers
 import os
 from dataclasses import dataclass, field
+from functools import lru_cache
+from importlib import resources
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
 
 from ..validate import check_choice, check_int
+from .criteria import (VERDICTS, Criterion, Judgement, above, at_least, at_most, below, between, by_metric,
+                       criterion_from_spec, decode_value, encode_value, equals, predicate, ranking, within)
+from .ensemble import SEED_BASE_ENV, Ensemble, describe_seeds, seed_set
 
 __all__ = [
-    "VERDICTS",
-    "KINDS",
-    "Criterion",
-    "within",
-    "at_most",
-    "at_least",
-    "between",
-    "ranking",
-    "predicate",
-    "by_metric",
-    "CLAIMS_FILE_ENV",
-    "NOTEBOOK_ENV",
-    "Claim",
-    "format_value",
-    "agrees",
-    "load_records",
-    "latest_records",
-    "format_table",
+    "VERDICTS", "KINDS", "SOURCES", "BOOK_SOURCES", "Criterion", "Judgement", "Ensemble", "seed_set",
+    "within", "at_most", "at_least", "below", "above", "between", "ranking", "equals", "predicate", "by_metric",
+    "CLAIMS_FILE_ENV", "NOTEBOOK_ENV", "SEED_BASE_ENV", "Claim", "format_value", "agrees", "book_values",
+    "load_records", "latest_records", "recheck", "format_table", "tally", "group_of", "GROUPS",
 ]
 
-#: the three allowed verdicts
-VERDICTS = ("holds", "holds-under-metric", "does-not-hold")
-#: what a claim judges: a conclusion of the book, or fogbook's own model
-KINDS = ("book", "model-check")
+#: what a claim is: a conclusion (the book's or fogbook's), or a check of fogbook's own model
+KINDS = ("claim", "model-check")
+#: where a claim comes from
+SOURCES = ("book-text", "book-heading", "fogbook")
+#: the sources whose claims are verdicts on the book
+BOOK_SOURCES = ("book-text", "book-heading")
+#: the ledger's three groups, in the order pages show them
+GROUPS = ("book", "fogbook", "model-check")
 #: environment variable naming the JSON-lines ledger file
 CLAIMS_FILE_ENV = "FOGBOOK_CLAIMS_FILE"
 #: environment variable naming the notebook that is running
@@ -81,9 +91,11 @@ def format_value(value: Any, digits: int = 3) -> str:
     Real numbers get ``digits`` significant digits in ``%g`` style (``0.00498``,
     ``1.23e+05``; negative zero prints as ``0``); integers print exactly; booleans as
     ``yes``/``no``; strings as they are; sequences and arrays as ``[a, b, c]``;
-    ``None`` as ``n/a``.
+    ``None`` as ``n/a``; an :class:`Ensemble` as ``mean ± standard error``.
     """
     digits = check_int(digits, "digits", minimum=1)
+    if isinstance(value, Ensemble):
+        return value.text(digits)
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     if value is None:
@@ -110,6 +122,8 @@ def format_value(value: Any, digits: int = 3) -> str:
 
 def _jsonable(value: Any) -> Any:
     """Plain-JSON copy of a claim value (numpy scalars/arrays to Python, non-finite to strings)."""
+    if isinstance(value, Ensemble):
+        return value.to_json()
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     if value is None or isinstance(value, str):
@@ -155,142 +169,40 @@ def agrees(ours, expected, *, rtol: float = 0.0, atol: float = 0.0) -> bool:
     return bool(np.all(np.abs(a - b) <= atol + rtol * np.abs(b)))
 
 
-# --------------------------------------------------------------------------- criteria
+@lru_cache(maxsize=1)
+def book_values() -> tuple[dict[str, str], ...]:
+    """The numbers printed in the book that a claim may quote as ``book_value``.
 
-def _as_float_array(value: Any, what: str) -> np.ndarray:
-    if value is None or isinstance(value, (str, dict)):
-        raise TypeError(f"{what} needs a number or array of numbers, got {type(value).__name__}")
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise TypeError(f"{what} needs a number or array of numbers, got {type(value).__name__}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{what} needs finite numbers, got {value!r}")
-    return arr
-
-
-@dataclass(frozen=True)
-class Criterion:
-    """A named rule that turns a computed value into a verdict.
-
-    ``test(value)`` is True when the claim is supported. ``under_metric`` names the metric or
-    condition when the criterion only judges the claim under one metric: a passing test then
-    gives ``"holds-under-metric"`` instead of ``"holds"``. Build criteria with :func:`within`,
-    :func:`at_most`, :func:`at_least`, :func:`between`, :func:`ranking`, :func:`predicate`
-    and :func:`by_metric`.
+    Read from ``book_values.csv`` beside this module: one row per number with ``location`` (where the book
+    prints it, e.g. ``"§1.1.2 text"``), ``value``, ``unit`` and ``what`` it is.
     """
-
-    description: str
-    test: Any = field(repr=False, compare=False)
-    under_metric: str = ""
-
-    def judge(self, value: Any) -> tuple[str, str]:
-        """``(verdict, metric)`` for ``value``: the verdict and, for ``"holds-under-metric"``,
-        the metric or condition under which it holds."""
-        ok = self.test(value)
-        if isinstance(ok, tuple):      # by_metric: (verdict, passing metrics)
-            return ok
-        if not ok:
-            return "does-not-hold", ""
-        return ("holds-under-metric", self.under_metric) if self.under_metric else ("holds", "")
-
-    def verdict(self, value: Any) -> str:
-        """``"holds"``, ``"holds-under-metric"`` or ``"does-not-hold"`` for ``value``."""
-        return self.judge(value)[0]
-
-    def __str__(self) -> str:
-        return self.description + (f" (under {self.under_metric})" if self.under_metric else "")
+    text = resources.files(__package__).joinpath("book_values.csv").read_text(encoding="utf-8")
+    rows = tuple(csv.DictReader(line for line in text.splitlines() if not line.startswith("#")))
+    for row in rows:
+        if not (row.get("location") or "").strip() or not (row.get("value") or "").strip():
+            raise ValueError(f"book_values.csv: every row needs a location and a value, got {row}")
+    return rows
 
 
-def within(target: Any, *, rel: float = 0.0, abs: float = 0.0, under_metric: str = "") -> Criterion:
-    """Holds when every element of the value is within ``abs + rel*|target|`` of ``target``."""
-    _as_float_array(target, "within(target)")
-    if rel == 0.0 and abs == 0.0:
-        raise ValueError("within() needs a tolerance: rel > 0 or abs > 0")
-    parts = ([f"{rel:.3g} relative"] if rel else []) + ([f"{abs:.3g} absolute"] if abs else [])
-    return Criterion(f"within {' + '.join(parts)} of {format_value(target, 4)}",
-                     lambda v: agrees(_as_float_array(v, "within"), target, rtol=rel, atol=abs), under_metric)
-
-
-def at_most(limit: float, *, under_metric: str = "") -> Criterion:
-    """Holds when every element of the value is <= ``limit``."""
-    limit = float(_as_float_array(limit, "at_most(limit)"))
-    return Criterion(f"at most {format_value(limit, 4)}",
-                     lambda v: bool(np.all(_as_float_array(v, "at_most") <= limit)), under_metric)
-
-
-def at_least(limit: float, *, under_metric: str = "") -> Criterion:
-    """Holds when every element of the value is >= ``limit``."""
-    limit = float(_as_float_array(limit, "at_least(limit)"))
-    return Criterion(f"at least {format_value(limit, 4)}",
-                     lambda v: bool(np.all(_as_float_array(v, "at_least") >= limit)), under_metric)
-
-
-def between(lo: float, hi: float, *, under_metric: str = "") -> Criterion:
-    """Holds when every element of the value lies in ``[lo, hi]``."""
-    lo, hi = float(_as_float_array(lo, "between(lo)")), float(_as_float_array(hi, "between(hi)"))
-    if not lo <= hi:
-        raise ValueError(f"between() needs lo <= hi, got {lo}, {hi}")
-    return Criterion(f"between {format_value(lo, 4)} and {format_value(hi, 4)}",
-                     lambda v: bool(np.all((_as_float_array(v, "between") >= lo)
-                                           & (_as_float_array(v, "between") <= hi))), under_metric)
-
-
-def ranking(*order: str, smaller_is_better: bool = True, under_metric: str = "") -> Criterion:
-    """Holds when a mapping ``name -> score`` ranks ``order`` best first.
-
-    With ``smaller_is_better`` (errors, drifts) the first name must have the smallest score.
-    Names in the mapping but not in ``order`` are ignored.
-    """
-    if len(order) < 2 or not all(isinstance(n, str) for n in order):
-        raise ValueError("ranking() needs two or more names, best first")
-
-    def test(value):
-        if not isinstance(value, dict):
-            raise TypeError(f"ranking needs a dict name -> score, got {type(value).__name__}")
-        missing = [n for n in order if n not in value]
-        if missing:
-            raise ValueError(f"ranking: the value has no score for {missing}")
-        scores = _as_float_array([value[n] for n in order], "ranking")
-        steps = np.diff(scores)
-        return bool(np.all(steps > 0) if smaller_is_better else np.all(steps < 0))
-
-    word = "smallest" if smaller_is_better else "largest"
-    return Criterion(f"ranks {' > '.join(order)} ({word} first)", test, under_metric)
-
-
-def predicate(description: str, func, *, under_metric: str = "") -> Criterion:
-    """A named rule ``func(value) -> bool``; ``description`` says what it checks."""
-    description = _check_text(description, "description", required=True)
-    if not callable(func):
-        raise TypeError(f"func must be callable, got {type(func).__name__}")
-    return Criterion(description, lambda v: bool(func(v)), under_metric)
-
-
-def by_metric(**criteria: Criterion) -> Criterion:
-    """One criterion per metric, for a value that is a dict ``metric -> value``.
-
-    ``"holds"`` when every metric's criterion passes; ``"holds-under-metric"`` (naming the
-    metrics that pass) when some do; ``"does-not-hold"`` when none does.
-    """
-    if len(criteria) < 2 or not all(isinstance(c, Criterion) for c in criteria.values()):
-        raise ValueError("by_metric() needs two or more metric=Criterion arguments")
-
-    def test(value):
-        if not isinstance(value, dict) or set(value) != set(criteria):
-            raise ValueError(f"by_metric needs a dict with keys {sorted(criteria)}, got {value!r}")
-        passing = [m for m, c in criteria.items() if c.verdict(value[m]) != "does-not-hold"]
-        if len(passing) == len(criteria):
-            return "holds", ""
-        return ("holds-under-metric", "the " + " and ".join(passing) + " metric") if passing else ("does-not-hold", "")
-
-    desc = "; ".join(f"{m}: {c.description}" for m, c in criteria.items())
-    return Criterion(desc, test)
+def _listed_book_value(value: Any, ref: str) -> bool:
+    """True when (``ref``, ``value``) is a row of :func:`book_values` (numbers compared exactly)."""
+    for row in book_values():
+        if row["location"].strip() != ref:
+            continue
+        listed = row["value"].strip()
+        try:
+            if isinstance(value, numbers.Real) and not isinstance(value, bool) and float(listed) == float(value):
+                return True
+        except ValueError:
+            pass
+        if isinstance(value, str) and listed == value.strip():
+            return True
+    return False
 
 
 @dataclass
 class Claim:
-    """One conclusion of the book, stated for checking.
+    """One conclusion, stated for checking, with where it comes from.
 
     Parameters
     ----------
@@ -302,72 +214,110 @@ class Claim:
         What is computed to test it.
     condition : str
         Under which condition it should hold (record length, sampling, model ...).
-    book_value : number, str, sequence or None
-        The book's value, if it gives one.
+    source : {"book-text", "book-heading", "fogbook"}
+        Where the claim comes from (required): a statement in what we have of the book's text, only a
+        section heading, or fogbook's own conclusion.
+    location : str
+        For ``book-text``: the place in the book (``"§1.2.3, eq. 1-9"``, ``"preface ¶4"``); for
+        ``book-heading``: the heading quoted (``'§2.5.4 "..."'``). Required for both.
+    reading : str
+        For ``book-heading`` (required): what fogbook reads into the heading.
+    book_value : number, str or None
+        A number printed in the book, listed with its place in ``book_values.csv``; ``None`` prints as
+        "stated without a number".
+    book_ref : str
+        Where the book prints ``book_value`` (the ``location`` of its row in ``book_values.csv``).
     unit : str
         Unit of ``book_value`` and ``ours`` as printed (free text, e.g. ``"deg/h"``).
     digits : int
-        Significant digits used when printing numbers (default 3). Choose it coarse
-        enough that the printed line is identical on every run.
-    kind : {"book", "model-check"}
-        ``"book"`` (default): a verdict on a conclusion of the book; ``book_value`` is the
-        book's own value (``None`` prints as "stated without a number") and ``book_ref`` says
-        where the book gives it (``"eq. 2-12"``, ``"Table 4-3"``, ``"§4.9 text"``).
-        ``"model-check"``: a check of fogbook's own model that holds by construction (the
-        simulator's input read back, a law built into the model); not a verdict on the book,
-        and it has no book value.
-    book_ref : str
-        Where in the book ``book_value`` comes from.
+        Significant digits used when printing numbers (default 3). Choose it coarse enough that the
+        printed line is identical on every run and platform.
+    kind : {"claim", "model-check"}
+        ``"model-check"``: a check of fogbook's own model that holds by construction (source
+        ``"fogbook"``, no book value).
 
-    After :meth:`evaluate`: ``ours``, ``verdict``, ``note`` and ``criterion`` hold the result.
+    Raises
+    ------
+    ValueError
+        On a missing source or location, a model check with a book source or value, or a ``book_value``
+        that is not listed as printed in the book.
+
+    After :meth:`evaluate`: ``ours``, ``verdict``, ``note``, ``criterion`` and ``judgement`` hold the result.
     """
 
     section: str
     statement: str
     quantity: str
     condition: str
+    source: str = ""
+    location: str = ""
+    reading: str = ""
     book_value: Any = None
+    book_ref: str = ""
     unit: str = ""
     digits: int = 3
-    kind: str = "book"
-    book_ref: str = ""
+    kind: str = "claim"
     ours: Any = field(default=None, init=False)
     verdict: str | None = field(default=None, init=False)
     note: str = field(default="", init=False)
-    criterion: str = field(default="", init=False)
+    criterion: Criterion | None = field(default=None, init=False)
+    judgement: Judgement | None = field(default=None, init=False)
+    measured: Any = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         self.section = _check_text(self.section, "section", required=True).lstrip("§")
         self.statement = _check_text(self.statement, "statement", required=True)
         self.quantity = _check_text(self.quantity, "quantity", required=True)
         self.condition = _check_text(self.condition, "condition", required=False)
+        check_choice(self.source, "source", SOURCES)
+        self.location = _check_text(self.location, "location", required=self.source in BOOK_SOURCES)
+        self.reading = _check_text(self.reading, "reading", required=self.source == "book-heading")
         self.unit = _check_text(self.unit, "unit", required=False)
         self.digits = check_int(self.digits, "digits", minimum=1)
         check_choice(self.kind, "kind", KINDS)
         self.book_ref = _check_text(self.book_ref, "book_ref", required=False)
         _check_value(self.book_value, "book_value")
-        if self.kind == "model-check" and self.book_value is not None:
-            raise ValueError("a model-check claim has no book_value (it checks fogbook's own model)")
+        if self.kind == "model-check" and self.source != "fogbook":
+            raise ValueError("a model-check claim checks fogbook's own model: its source is 'fogbook'")
+        if self.book_value is not None:
+            if self.kind == "model-check":
+                raise ValueError("a model-check claim has no book_value (it checks fogbook's own model)")
+            if not _listed_book_value(self.book_value, self.book_ref):
+                raise ValueError(
+                    f"book_value {self.book_value!r} at book_ref {self.book_ref!r} is not a number printed in the "
+                    "book: list it with its place in fogbook/book/book_values.csv, or put our own value in 'ours'")
+
+    @property
+    def group(self) -> str:
+        """``"book"`` (a verdict on the book), ``"fogbook"`` (our own conclusion) or ``"model-check"``."""
+        return group_of({"kind": self.kind, "source": self.source})
 
     def evaluate(self, ours, criterion: Criterion, note: str = "", *, measured: Any = None) -> "Claim":
         """Record our computed value and the verdict that ``criterion`` computes; return ``self``.
 
         Parameters
         ----------
-        ours : number, str, sequence or dict
+        ours : number, str, sequence, dict or Ensemble
             Our computed value as printed (same unit as ``book_value``). A dict prints as
-            ``key value, key value``.
+            ``key value, key value``; an Ensemble as ``mean ± standard error``.
         criterion : Criterion
-            The rule that decides the verdict (:func:`within`, :func:`at_most`, :func:`ranking`,
-            :func:`by_metric` …). A verdict string is rejected: verdicts are computed, never typed.
+            The rule that decides the verdict, with its reason (``why=``). A verdict string is
+            rejected: verdicts are computed, never typed.
         note : str
             Context for the reader (why, what metric, what fails).
         measured : optional
             The value the criterion judges when it differs from what is printed (e.g. the raw
-            numbers behind a labelled string); default ``ours``.
+            numbers behind a labelled string); default ``ours``. Stored in the record for the re-check.
 
-        The evaluation is appended to the ledger file named by ``FOGBOOK_CLAIMS_FILE`` when
-        that variable is set.
+        Raises
+        ------
+        TypeError
+            When ``criterion`` is not a Criterion (a literal verdict included) or a value cannot be stored.
+        ValueError
+            When ``ours`` is None, the criterion has no ``why``, or a value is not finite.
+
+        The evaluation is appended to the ledger file named by ``FOGBOOK_CLAIMS_FILE`` when that
+        variable is set.
         """
         if ours is None:
             raise ValueError("ours must be the computed value, got None")
@@ -376,15 +326,26 @@ class Claim:
                             f"verdict {criterion!r}: verdicts are computed from a stated criterion")
         if not isinstance(criterion, Criterion):
             raise TypeError(f"criterion must be a Criterion, got {type(criterion).__name__}")
+        if not criterion.why:
+            raise ValueError("the criterion needs why=: the reason for its limit or tolerance (the book's precision, "
+                             "a physical bound or the measurement's uncertainty), stated before the result")
         printed = ", ".join(f"{k} {format_value(v, self.digits)}" for k, v in ours.items()) \
             if isinstance(ours, dict) else ours
         _check_value(printed, "ours")
         note = _check_text(note, "note", required=False)
-        verdict, metric = criterion.judge(ours if measured is None else measured)
-        if verdict == "holds-under-metric":
-            note = f"holds under {metric}" + (f"; {note}" if note else "")
-        self.ours, self.verdict, self.note = printed, verdict, note
-        self.criterion = str(criterion)
+        judged = ours if measured is None else measured
+        stored = encode_value(judged)
+        judgement = criterion.judge(judged)
+        again = criterion_from_spec(json.loads(json.dumps(criterion.spec))).judge(
+            decode_value(json.loads(json.dumps(stored))))
+        if again.verdict != judgement.verdict:      # the ledger must be able to re-check what it records
+            raise ValueError(f"the verdict {judgement.verdict!r} cannot be re-checked from the stored record "
+                             f"(it gives {again.verdict!r}): judge plain numbers, lists, dicts or Ensembles")
+        if judgement.verdict in ("holds-under-metric", "undecided") and judgement.detail:
+            prefix = "undecided: " if judgement.verdict == "undecided" else ""
+            note = prefix + judgement.detail + (f"; {note}" if note else "")
+        self.ours, self.verdict, self.note = printed, judgement.verdict, note
+        self.criterion, self.judgement, self.measured = criterion, judgement, stored
         self._record()
         return self
 
@@ -393,32 +354,57 @@ class Claim:
         """True once :meth:`evaluate` has been called."""
         return self.verdict is not None
 
+    def _book_text(self) -> str:
+        if self.book_value is None:
+            return "model check (no book value)" if self.kind == "model-check" else "stated without a number"
+        return self._with_unit(self.book_value)
+
     def _with_unit(self, value) -> str:
-        if value is None and self.kind == "book" and value is self.book_value:
-            return "stated without a number"
-        if value is None and self.kind == "model-check" and value is self.book_value:
-            return "model check (no book value)"
         text = format_value(value, self.digits)
         return f"{text} {self.unit}" if self.unit and value is not None else text
 
+    def ensembles(self) -> dict[str, Ensemble]:
+        """The ensembles behind the judged value (``""`` for a single one, metric names for a dict)."""
+        value = decode_value(self.measured) if self.measured is not None else None
+        if isinstance(value, Ensemble):
+            return {"": value}
+        if isinstance(value, dict):
+            return {k: v for k, v in value.items() if isinstance(v, Ensemble)}
+        return {}
+
+    def _source_text(self) -> str:
+        if self.source == "fogbook":
+            return "fogbook"
+        return f"{self.source}: {self.location}"
+
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record: raw values plus their printed text, verdict and notebook name."""
+        """JSON-ready record: what was judged, by which criterion, from which source, with its verdict."""
+        ens = self.ensembles()
         return {
             "notebook": os.environ.get(NOTEBOOK_ENV) or None,
             "section": self.section,
             "statement": self.statement,
             "quantity": self.quantity,
             "condition": self.condition,
+            "source": self.source,
+            "location": self.location,
+            "reading": self.reading,
+            "kind": self.kind,
+            "group": self.group,
             "unit": self.unit,
             "book_value": _jsonable(self.book_value),
+            "book_ref": self.book_ref,
             "ours": _jsonable(self.ours),
-            "book_text": self._with_unit(self.book_value),
+            "measured": self.measured,
+            "book_text": self._book_text(),
             "ours_text": self._with_unit(self.ours),
             "verdict": self.verdict,
             "note": self.note,
-            "kind": self.kind,
-            "book_ref": self.book_ref,
-            "criterion": self.criterion,
+            "criterion": str(self.criterion) if self.criterion else "",
+            "criterion_spec": self.criterion.spec if self.criterion else None,
+            "why": self.criterion.why if self.criterion else "",
+            "ensembles": {k: e.summary() for k, e in ens.items()},
+            "runs_to_decide": self.judgement.runs_to_decide if self.judgement else None,
         }
 
     def _record(self) -> None:
@@ -430,25 +416,47 @@ class Claim:
         with path.open("a", encoding="utf-8") as fh:
             fh.write(json.dumps(self.to_dict(), ensure_ascii=False) + "\n")
 
+    def _runs_line(self) -> str | None:
+        ens = self.ensembles()
+        if not ens:
+            return None
+        sizes = {(e.n, e.seeds, e.confidence) for e in ens.values()}
+        if len(sizes) == 1:
+            n, seeds, conf = sizes.pop()
+            return (f"  runs     : n = {n}, seeds {describe_seeds(seeds)} (mean ± standard error; "
+                    f"{conf:.0%} t-interval judged)")
+        return "  runs     : " + "; ".join(f"{k} n = {e.n}, seeds {describe_seeds(e.seeds)}" for k, e in ens.items())
+
     def __str__(self) -> str:
         verdict = self.verdict or "not evaluated"
         head = "model check" if self.kind == "model-check" else "claim"
-        lines = [
-            f"{head} §{self.section} [{verdict}]: {self.statement}",
-            f"  quantity : {self.quantity}",
-        ]
+        lines = [f"{head} §{self.section} [{verdict}] ({self._source_text()}): {self.statement}"]
+        if self.reading:
+            lines.append(f"  reading  : {self.reading}")
+        lines.append(f"  quantity : {self.quantity}")
         if self.condition:
             lines.append(f"  condition: {self.condition}")
-        book = self._with_unit(self.book_value)
+        book = self._book_text()
         if self.book_ref and self.book_value is not None:
             book += f" ({self.book_ref})"
         lines.append(f"  book     : {book}")
         lines.append(f"  ours     : {self._with_unit(self.ours)}")
+        runs = self._runs_line()
+        if runs:
+            lines.append(runs)
         if self.criterion:
             lines.append(f"  criterion: {self.criterion}")
+            lines.append(f"  why      : {self.criterion.why}")
         if self.note:
             lines.append(f"  note     : {self.note}")
         return "\n".join(lines)
+
+
+def group_of(record: dict[str, Any]) -> str:
+    """The ledger group of a record: ``"book"``, ``"fogbook"`` or ``"model-check"``."""
+    if record.get("kind") == "model-check":
+        return "model-check"
+    return "book" if record.get("source") in BOOK_SOURCES else "fogbook"
 
 
 # --------------------------------------------------------------------------- ledger files
@@ -479,8 +487,36 @@ def latest_records(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     return list(latest.values())
 
 
-_COLUMNS = (("notebook", "notebook"), ("section", "§"), ("statement", "claim"),
+def recheck(records: Iterable[dict[str, Any]]) -> list[str]:
+    """Recompute every verdict from its stored record; return one line per disagreement (empty: all agree).
+
+    Each record's criterion is rebuilt from ``criterion_spec`` and judges the stored ``measured`` value; a
+    record without them, with an unknown source, or whose recomputed verdict differs, is reported.
+    """
+    problems = []
+    for rec in records:
+        name = f"{rec.get('notebook') or '?'} §{rec.get('section')}: {str(rec.get('statement', ''))[:60]}"
+        if rec.get("source") not in SOURCES:
+            problems.append(f"{name}: no valid source ({rec.get('source')!r})")
+            continue
+        spec, measured = rec.get("criterion_spec"), rec.get("measured")
+        if spec is None or measured is None:
+            problems.append(f"{name}: the record holds no criterion or measured value to re-check")
+            continue
+        try:
+            again = criterion_from_spec(spec).judge(decode_value(measured)).verdict
+        except (TypeError, ValueError, KeyError) as exc:
+            problems.append(f"{name}: cannot re-check ({exc})")
+            continue
+        if again != rec.get("verdict"):
+            problems.append(f"{name}: stored verdict {rec.get('verdict')!r}, recomputed {again!r}")
+    return problems
+
+
+_COLUMNS = (("notebook", "notebook"), ("section", "§"), ("statement", "claim"), ("source", "source"),
             ("book_text", "book"), ("ours_text", "ours"), ("verdict", "verdict"))
+_GROUP_TITLES = {"book": "verdicts on the book", "fogbook": "fogbook's own conclusions",
+                 "model-check": "model checks"}
 
 
 def _cell(rec: dict[str, Any], key: str) -> str:
@@ -494,8 +530,15 @@ def _count(n: int) -> str:
     return f"{n} claim" if n == 1 else f"{n} claims"
 
 
+def tally(records: Sequence[dict[str, Any]]) -> str:
+    """``"12 claims: 5 holds, 0 holds-under-metric, 4 does-not-hold, 3 undecided"``."""
+    counts = {v: sum(r.get("verdict") == v for r in records) for v in VERDICTS}
+    return f"{_count(len(records))}: " + ", ".join(f"{n} {v}" for v, n in counts.items())
+
+
 def format_table(records: Sequence[dict[str, Any]], *, max_statement: int = 60) -> str:
-    """Plain-text table of claims (notebook, section, claim, book, ours, verdict) plus a tally."""
+    """Plain-text table of claims (notebook, section, claim, source, book, ours, verdict), then a tally of
+    each group: verdicts on the book, fogbook's own conclusions, model checks."""
     if not records:
         return "no claims recorded"
     rows = []
@@ -511,7 +554,8 @@ def format_table(records: Sequence[dict[str, Any]], *, max_statement: int = 60) 
         return "  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip()
 
     lines = [fmt(header), fmt(["-" * w for w in widths])] + [fmt(r) for r in rows]
-    tally = {v: sum(r.get("verdict") == v for r in records) for v in VERDICTS}
     lines.append("")
-    lines.append(f"{_count(len(records))}: " + ", ".join(f"{n} {v}" for v, n in tally.items()))
+    for group in GROUPS:
+        members = [r for r in records if group_of(r) == group]
+        lines.append(f"{_GROUP_TITLES[group]}: {tally(members)}")
     return "\n".join(lines)

@@ -1,37 +1,53 @@
 """Course tooling: release the exercise notebooks to students, and the lecturer's solutions.
 
-The exercise notebooks in ``notebooks/exercises/`` are the lecturer's source versions, marked the
-nbgrader way: solution code between ``### BEGIN SOLUTION`` and ``### END SOLUTION``, written-answer
-cells with ``nbgrader.solution = true``, and locked autograder test cells. :func:`release` writes
+The exercise notebooks in ``notebooks/exercises/`` are source versions, marked the nbgrader way:
+solution code between ``### BEGIN SOLUTION`` and ``### END SOLUTION``, written-answer cells with
+``nbgrader.solution = true``, locked *given* cells stating the inputs, and locked test cells whose
+``check`` gives self-study feedback. :func:`release` writes
 
 * ``OUTDIR/student/`` — solutions stripped (code regions replaced by ``# YOUR CODE HERE`` and
-  ``raise NotImplementedError()``, written answers by ``YOUR ANSWER HERE``), outputs cleared;
+  ``raise NotImplementedError()``, written answers by ``YOUR ANSWER HERE``), hidden tests
+  (``### BEGIN HIDDEN TESTS`` … ``### END HIDDEN TESTS``) removed, outputs cleared, a header cell added;
 * ``OUTDIR/solutions/`` — the full notebooks with outputs cleared, for the lecturer.
 
-When nbgrader is installed (``pip install -e ".[course]"``) the student versions are made with
-nbgrader's own ``ClearSolutions`` and ``ClearOutput`` preprocessors, so they are exactly what
-``nbgrader generate_assignment`` would produce; without it a plain implementation of the same rules
-is used. Slides for lectures come from nbconvert's reveal.js exporter (:func:`slides`).
+When nbgrader is installed (``pip install -e ".[course]"``) the student versions are made by running
+``nbgrader generate_assignment`` itself in a scratch course directory (header, cell checksums, locked
+cells, all of its preprocessors); without it a plain implementation of the stripping rules is used
+(no checksums), and :func:`release` says which ran. For a graded class, :func:`init` (``fogbook course
+init DIR``, :mod:`fogbook.book.coursedir`) writes an nbgrader course with its own inputs and hidden
+tests. Slides for lectures come from nbconvert's reveal.js exporter (:func:`slides`).
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import copy
 import importlib.util
+import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from .._extras import require_modules
+from .coursedir import HIDDEN_BEGIN, HIDDEN_END, init
 from .paths import repo_root
 
-__all__ = ["BEGIN", "END", "CODE_STUB", "TEXT_STUB", "Release", "strip_solutions", "release", "slides",
-           "exercise_notebooks", "has_nbgrader", "main"]
+# nbformat / nbconvert are imported where used (seconds of imports); their absence is told here, at once
+require_modules("notebooks", "fogbook course (release and slides)", "nbformat", "nbconvert")
+
+__all__ = ["BEGIN", "END", "HIDDEN_BEGIN", "HIDDEN_END", "CODE_STUB", "TEXT_STUB", "Release", "strip_solutions",
+           "release", "slides", "exercise_notebooks", "has_nbgrader", "nbgrader_version", "init", "main"]
 
 BEGIN = "### BEGIN SOLUTION"
 END = "### END SOLUTION"
 CODE_STUB = "# YOUR CODE HERE\nraise NotImplementedError()"
 TEXT_STUB = "YOUR ANSWER HERE"
 _REGION = re.compile(rf"^([ \t]*){re.escape(BEGIN)}[^\n]*\n.*?^[ \t]*{re.escape(END)}[^\n]*$", re.S | re.M)
+#: the header cell of a released student notebook (nbgrader's IncludeHeaderFooter puts it on top)
+HEADER = ("**fogbook exercises · student copy.** Write your answers in the cells marked `YOUR CODE HERE` or "
+          "`YOUR ANSWER HERE`; the locked cell after each answer checks it and says *right*, *close*, *sign*, "
+          "*check-units*, *unreadable* or *wrong*, never the answer. Keep this notebook's name.")
 
 
 @dataclass(frozen=True)
@@ -41,6 +57,7 @@ class Release:
     student: tuple[Path, ...]
     solutions: tuple[Path, ...]
     tool: str
+    mode: str = ""
 
     def summary(self) -> str:
         return (f"{len(self.student)} student notebook(s) and {len(self.solutions)} solution notebook(s), "
@@ -50,6 +67,15 @@ class Release:
 def has_nbgrader() -> bool:
     """True when nbgrader (the optional ``course`` extra) is importable."""
     return importlib.util.find_spec("nbgrader") is not None
+
+
+def nbgrader_version() -> str:
+    """The installed nbgrader's version ("0.9.6"), or "" when it is not installed."""
+    if not has_nbgrader():
+        return ""
+    from importlib.metadata import version  # lazy: only asked when nbgrader is there
+
+    return version("nbgrader")
 
 
 def exercise_notebooks(folder: str | Path | None = None) -> list[Path]:
@@ -69,10 +95,24 @@ def _clear_outputs(nb) -> None:
             cell.outputs, cell.execution_count = [], None
 
 
+def _strip_hidden(source: str) -> str:
+    """nbgrader's ClearHiddenTests rule: drop the lines from BEGIN HIDDEN TESTS to END HIDDEN TESTS."""
+    lines, inside = [], False
+    for line in source.split("\n"):
+        if HIDDEN_BEGIN[4:] in line:
+            inside = True
+        elif HIDDEN_END[4:] in line:
+            inside = False
+        elif not inside:
+            lines.append(line)
+    return "\n".join(lines)
+
+
 def _strip_plain(nb) -> None:
-    """nbgrader's ClearSolutions rules, for machines without nbgrader."""
+    """nbgrader's ClearSolutions and ClearHiddenTests rules, for machines without nbgrader."""
     for cell in nb.cells:
         meta = cell.metadata.get("nbgrader", {})
+        cell.source = _strip_hidden(cell.source)
         if cell.cell_type == "code":
             if BEGIN in cell.source:
                 cell.source = _REGION.sub(lambda m: "\n".join(m.group(1) + ln for ln in CODE_STUB.splitlines()),
@@ -84,16 +124,19 @@ def _strip_plain(nb) -> None:
 
 
 def _strip_nbgrader(nb) -> None:
-    from nbgrader.preprocessors import ClearOutput, ClearSolutions  # lazy: optional `course` extra
+    from nbgrader.preprocessors import ClearHiddenTests, ClearOutput, ClearSolutions  # lazy: optional `course` extra
 
     resources = {"language": nb.metadata.get("kernelspec", {}).get("language", "python")}
     nb, resources = ClearSolutions(enforce_metadata=False).preprocess(nb, resources)
+    nb, resources = ClearHiddenTests(enforce_metadata=False).preprocess(nb, resources)
     ClearOutput().preprocess(nb, resources)
     return nb
 
 
 def strip_solutions(nb, *, use_nbgrader: bool | None = None):
-    """A student copy of notebook ``nb``: solutions replaced by stubs, outputs cleared."""
+    """A student copy of notebook ``nb``: solutions replaced by stubs, hidden tests removed, outputs
+    cleared (nbgrader's preprocessors or the plain rules; no header, no checksums: :func:`release` adds
+    those)."""
     use_nbgrader = has_nbgrader() if use_nbgrader is None else use_nbgrader
     student = copy.deepcopy(nb)
     if use_nbgrader:
@@ -104,25 +147,93 @@ def strip_solutions(nb, *, use_nbgrader: bool | None = None):
     return student
 
 
+def _header_notebook():
+    from nbformat.v4 import new_markdown_cell, new_notebook  # lazy: 2 s import, only for the course commands
+
+    return new_notebook(cells=[new_markdown_cell(HEADER)])
+
+
+@contextlib.contextmanager
+def _interpreter_on_path():
+    """This interpreter's scripts folder first on PATH: nbgrader's gradebook runs the `alembic` script by
+    name, which is not found when fogbook runs as `.venv/bin/python -m fogbook` from an unactivated venv."""
+    old = os.environ.get("PATH", "")
+    os.environ["PATH"] = str(Path(sys.executable).parent) + os.pathsep + old
+    try:
+        yield
+    finally:
+        os.environ["PATH"] = old
+
+
+def _generate_assignment(paths: list[Path], student_dir: Path) -> None:
+    """Run nbgrader's generate_assignment on ``paths`` in a scratch course directory; copy the released
+    notebooks into ``student_dir``."""
+    import shutil
+    import tempfile
+
+    import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
+    from nbgrader.apps import NbGraderAPI  # lazy: optional `course` extra
+    from traitlets.config import Config  # lazy: comes with nbgrader
+
+    with tempfile.TemporaryDirectory(prefix="fogbook-release-") as tmp:
+        tmp = Path(tmp)
+        (tmp / "source" / "exercises").mkdir(parents=True)
+        for path in paths:
+            shutil.copy(path, tmp / "source" / "exercises" / path.name)
+        nbformat.write(_header_notebook(), tmp / "header.ipynb")
+        config = Config()
+        config.CourseDirectory.root = str(tmp)
+        config.CourseDirectory.course_id = "fogbook"
+        config.IncludeHeaderFooter.header = str(tmp / "header.ipynb")
+        with _interpreter_on_path():
+            result = NbGraderAPI(config=config).generate_assignment("exercises", force=True, create=True)
+        if not result.get("success"):
+            raise RuntimeError("nbgrader generate_assignment failed:\n" + (result.get("error") or result.get("log", "")))
+        for path in paths:
+            shutil.copy(tmp / "release" / "exercises" / path.name, student_dir / path.name)
+
+
 def release(outdir: str | Path, *, source: str | Path | None = None, use_nbgrader: bool | None = None) -> Release:
-    """Write student and solution versions of every exercise notebook into ``outdir``."""
-    use_nbgrader = has_nbgrader() if use_nbgrader is None else use_nbgrader
-    if use_nbgrader and not has_nbgrader():
+    """Write student and solution versions of every exercise notebook into ``outdir``.
+
+    With nbgrader (``use_nbgrader`` None: when installed) the student versions are nbgrader's
+    ``generate_assignment`` output; otherwise the plain rules strip solutions and hidden tests and add
+    the header, without checksums. :attr:`Release.mode` says which ran.
+    """
+    installed = has_nbgrader()
+    use_nbgrader = installed if use_nbgrader is None else use_nbgrader
+    if use_nbgrader and not installed:
         raise ValueError('use_nbgrader=True needs nbgrader: pip install -e ".[course]"')
     import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
 
     outdir = Path(outdir)
+    paths = exercise_notebooks(source)
+    (outdir / "student").mkdir(parents=True, exist_ok=True)
+    (outdir / "solutions").mkdir(parents=True, exist_ok=True)
+    if use_nbgrader:
+        _generate_assignment(paths, outdir / "student")
     students, solutions = [], []
-    for path in exercise_notebooks(source):
+    for path in paths:
         nb = nbformat.read(path, as_version=4)
-        for kind, version, bucket in (("student", strip_solutions(nb, use_nbgrader=use_nbgrader), students),
-                                      ("solutions", copy.deepcopy(nb), solutions)):
-            _clear_outputs(version)
-            target = outdir / kind / path.name
-            target.parent.mkdir(parents=True, exist_ok=True)
-            nbformat.write(version, target)
-            bucket.append(target)
-    return Release(tuple(students), tuple(solutions), "nbgrader" if use_nbgrader else "fogbook (plain)")
+        if not use_nbgrader:
+            student = strip_solutions(nb, use_nbgrader=False)
+            student.cells = _header_notebook().cells + student.cells
+            nbformat.write(student, outdir / "student" / path.name)
+        students.append(outdir / "student" / path.name)
+        full = copy.deepcopy(nb)
+        _clear_outputs(full)
+        nbformat.write(full, outdir / "solutions" / path.name)
+        solutions.append(outdir / "solutions" / path.name)
+    if use_nbgrader:
+        version = nbgrader_version()
+        tool = f"nbgrader {version}"
+        mode = (f"released with nbgrader {version}: generate_assignment stripped solutions and hidden tests, "
+                "added the header and cell checksums")
+    else:
+        tool = "fogbook (plain)"
+        why = "nbgrader not installed" if not installed else "--plain asked for"
+        mode = f"plain mode: {why} — solutions and hidden tests stripped, no checksums"
+    return Release(tuple(students), tuple(solutions), tool, mode)
 
 
 def slides(notebook: str | Path, outdir: str | Path) -> Path:
@@ -141,13 +252,18 @@ def slides(notebook: str | Path, outdir: str | Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``fogbook course release OUTDIR`` / ``fogbook course slides NOTEBOOK OUTDIR``."""
+    """``fogbook course release OUTDIR`` / ``fogbook course init DIR`` / ``fogbook course slides NOTEBOOK OUTDIR``."""
     parser = argparse.ArgumentParser(prog="fogbook course", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     rel = sub.add_parser("release", help="write student and solution versions of the exercises")
     rel.add_argument("outdir")
     rel.add_argument("--source", help="exercise folder (default notebooks/exercises)")
     rel.add_argument("--plain", action="store_true", help="do not use nbgrader even when installed")
+    ini = sub.add_parser("init", help="write a graded nbgrader course: own inputs, hidden tests, keys")
+    ini.add_argument("dir")
+    ini.add_argument("--seed", type=int, help="seed of the course's inputs (default: a fresh one, recorded)")
+    ini.add_argument("--source", help="exercise folder (default notebooks/exercises)")
+    ini.add_argument("--force", action="store_true", help="write into an existing, non-empty folder")
     sl = sub.add_parser("slides", help="reveal.js slides of a notebook")
     sl.add_argument("notebook")
     sl.add_argument("outdir")
@@ -155,9 +271,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.cmd == "release":
             result = release(args.outdir, source=args.source, use_nbgrader=False if args.plain else None)
+            print(result.mode)
             print(result.summary())
             print(f"student versions: {Path(args.outdir) / 'student'}")
             print(f"solutions:        {Path(args.outdir) / 'solutions'}")
+        elif args.cmd == "init":
+            made = init(args.dir, seed=args.seed, source=args.source, force=args.force)
+            print(made.summary())
+            print(f"next: cd {made.root} && nbgrader generate_assignment ch1   (see {made.root / 'README.md'})")
         else:
             print(slides(args.notebook, args.outdir))
     except ValueError as err:

@@ -17,9 +17,9 @@ import json
 import re
 from pathlib import Path
 
-import mistune
-
+from .._extras import import_optional
 from . import glossary as _glossary
+from .claims import GROUPS, group_of, tally
 from .paths import repo_root
 
 __all__ = ["CHAPTERS", "PAGE_STYLE", "chapter_of", "notebook_title", "write_figure_page", "write_course_page",
@@ -123,6 +123,7 @@ def write_course_page(build: Path) -> Path:
     text = source.read_text(encoding="utf-8") if source.is_file() else "The course plan `notebooks/COURSE.md` is missing."
     text = re.sub(r"\(([\w.-]+)\.ipynb\)", r"(html/\1.html)", text)        # notebook links -> executed pages
     target = build / "course.html"
+    mistune = import_optional("mistune", "notebooks", "the course page of fogbook reproduce")  # nbconvert's Markdown
     target.write_text(page("Course plan · 课程安排", mistune.html(text)), encoding="utf-8")
     return target
 
@@ -164,8 +165,18 @@ def chapter_sections(build: Path, names: list[str], results: dict) -> str:
 
 
 # ------------------------------------------------------------------------------ claims
-_CLAIM_LINE = re.compile(r"^(?:claim|model check) §(\S+) \[[^\]]*\]: (.*)$", re.M)
-_VERDICT_CLASS = {"holds": "ok", "does-not-hold": "failed", "holds-under-metric": "metric"}
+_CLAIM_LINE = re.compile(r"^(?:claim|model check) §(\S+) \[[^\]]*\](?: \([^)]*(?:\([^)]*\)[^)]*)*\))?: (.*)$", re.M)
+_VERDICT_CLASS = {"holds": "ok", "does-not-hold": "failed", "holds-under-metric": "metric", "undecided": "undecided"}
+_GROUP_HEADINGS = {
+    "book": ("Verdicts on the book · 对书中结论的检验",
+             "Claims whose source is the book's text (with its place) or only a section heading (quoted, with what "
+             "fogbook reads into it)."),
+    "fogbook": ("fogbook's own conclusions · fogbook 自己的结论",
+                "Conclusions of this project, not the book's: they judge fogbook's methods and choices."),
+    "model-check": ("Model checks · 模型自检",
+                    "Checks that hold by construction (the simulator's input read back, a law built into the model): "
+                    "they judge fogbook's model, not the book."),
+}
 
 
 def claim_anchor(section: str, statement: str) -> str:
@@ -180,40 +191,55 @@ def claim_anchors_in(text: str) -> list[str]:
 
 
 def claims_page(records: list[dict]) -> str:
-    """``claims.html``: every claim with our value, the book's, the verdict and the criterion; each row
-    links to the claim's printed block in its notebook page. Book verdicts first, then model checks."""
-    cols = ("notebook", "§", "claim", "book", "ours", "verdict", "criterion and note")
+    """``claims.html``: every claim with its source, our value, the book's, the verdict, the criterion and
+    its reason; each row links to the claim's printed block in its notebook page. Three groups: verdicts on
+    the book, fogbook's own conclusions, model checks, each with its tally."""
+    cols = ("notebook", "§", "claim", "source", "book", "ours", "verdict", "criterion, why and note")
     head = "".join(f"<th>{c}</th>" for c in cols)
 
     def row(rec: dict) -> str:
         nb, section = rec.get("notebook") or "", rec.get("section") or ""
         link = f"html/{html.escape(nb)}.html#{claim_anchor(section, rec.get('statement', ''))}"
-        note = "; ".join(x for x in (rec.get("criterion"), rec.get("note")) if x)
+        crit = "; ".join(x for x in (rec.get("criterion"), ("why: " + rec["why"]) if rec.get("why") else "",
+                                     rec.get("note")) if x)
         book = rec.get("book_text", "")
         if rec.get("book_ref") and rec.get("book_value") is not None:
             book += f" ({rec['book_ref']})"
+        source = html.escape(rec.get("source") or "no source")
+        if rec.get("location"):
+            source += f"<br><small>{html.escape(rec['location'])}</small>"
+        if rec.get("reading"):
+            source += f"<br><small>read as: {html.escape(rec['reading'])}</small>"
+        ours = html.escape(rec.get("ours_text", ""))
+        for name, e in (rec.get("ensembles") or {}).items():
+            ours += (f"<br><small>{html.escape(name + ': ' if name else '')}n = {e['n']}, seeds "
+                     f"{e['seeds'][0]}–{e['seeds'][-1]}</small>")
         verdict = rec.get("verdict") or ""
         cells = [f'<a href="{link}">{html.escape(nb)}</a>', f"§{html.escape(section)}",
                  html.escape(rec.get("statement", "")) + f"<br><small>{html.escape(rec.get('quantity', ''))}"
                  + (f"; {html.escape(rec['condition'])}" if rec.get("condition") else "") + "</small>",
-                 html.escape(book), html.escape(rec.get("ours_text", "")),
+                 source, html.escape(book), ours,
                  f'<span class="{_VERDICT_CLASS.get(verdict, "")}">{html.escape(verdict)}</span>',
-                 f"<small>{html.escape(note)}</small>"]
+                 f"<small>{html.escape(crit)}</small>"]
         return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
 
     def table(rows: list[dict]) -> str:
         return f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(row(r) for r in rows)}</tbody></table>"
 
-    book = [r for r in records if r.get("kind", "book") == "book"]
-    model = [r for r in records if r.get("kind") == "model-check"]
-    tally = ", ".join(f"{sum(r.get('verdict') == v for r in book)} {v}"
-                      for v in ("holds", "holds-under-metric", "does-not-hold"))
-    body = (f"<p>{len(book)} verdicts on the book's claims ({tally}) and {len(model)} model checks. A "
-            "<em>book</em> value is the book's own; a model check holds by construction and judges fogbook's "
-            "model, not the book.</p><h2>Verdicts on the book · 对书中结论的检验</h2>" + table(book)
-            + (f"<h2>Model checks · 模型自检</h2>{table(model)}" if model else ""))
-    extra = (".metric { color: #8a5a00; font-weight: bold; } td:nth-child(3) { min-width: 12em; } "
-             "td:nth-child(2), td:nth-child(6) { white-space: nowrap; } td:nth-child(4), td:nth-child(5) "
-             "{ min-width: 4.5em; } td:nth-child(1) { font-size: 0.85em; } "
-             "td:nth-child(3), td:nth-child(5), td:nth-child(7) { overflow-wrap: anywhere; }")
-    return page("Claim ledger · 结论检验", body).replace("</style>", extra + "</style>")
+    groups = {g: [r for r in records if group_of(r) == g] for g in GROUPS}
+    summary = "; ".join(f"{_GROUP_HEADINGS[g][0].split(' · ')[0].lower()}: {tally(rows)}"
+                        for g, rows in groups.items())
+    body = [f"<p>{html.escape(summary)}.</p><p>A <em>book</em> value is a number printed in the book, at the place "
+            "named; a random result is judged over an ensemble of seeded runs by the confidence interval of its mean "
+            "(<em>undecided</em> when the interval straddles the criterion). Every verdict is recomputed from its "
+            "stored record by <code>fogbook claims --recheck</code>.</p>"]
+    for g, rows in groups.items():
+        if rows:
+            title, text = _GROUP_HEADINGS[g]
+            body.append(f"<h2>{title}</h2><p>{text} {html.escape(tally(rows))}.</p>{table(rows)}")
+    extra = (".metric { color: #8a5a00; font-weight: bold; } .undecided { color: #4b4b9a; font-weight: bold; } "
+             "td:nth-child(3) { min-width: 12em; } "
+             "td:nth-child(2), td:nth-child(7) { white-space: nowrap; } td:nth-child(5), td:nth-child(6) "
+             "{ min-width: 4.5em; } td:nth-child(1), td:nth-child(4) { font-size: 0.85em; } "
+             "td:nth-child(3), td:nth-child(4), td:nth-child(6), td:nth-child(8) { overflow-wrap: anywhere; }")
+    return page("Claim ledger · 结论检验", "".join(body)).replace("</style>", extra + "</style>")

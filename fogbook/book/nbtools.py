@@ -18,6 +18,12 @@ import sys
 import time
 from pathlib import Path
 
+from .._extras import require_modules
+
+# the notebook stack is imported inside the functions (seconds of imports); its absence is told here, at once
+require_modules("notebooks", "fogbook.book.nbtools (running notebooks)", "nbformat", "nbclient", "jupyter_client",
+                "ipykernel")
+
 CHECK_TAG = "nbval-check-output"
 SKIP_TAG = "skip-execution"
 CURRENT_ENV_KERNEL = "fogbook-current-env"

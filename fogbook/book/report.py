@@ -1,6 +1,7 @@
 """Readable claim ledgers for the terminal and for pasting: ``fogbook claims`` (Book, all chapters).
 
-:func:`filter_records` keeps the claims of some notebooks or verdicts;
+:func:`filter_records` keeps the claims of some notebooks, verdicts or groups (verdicts on the book,
+fogbook's own conclusions, model checks);
 :func:`format_wrapped` prints each claim as a block with its quantity, condition, book
 and our values, criterion and note, wrapped (never cut) to the terminal width;
 :func:`format_markdown` gives a Markdown table for pasting into an issue or a report.
@@ -11,21 +12,28 @@ from __future__ import annotations
 import textwrap
 from typing import Any, Sequence
 
-from .claims import VERDICTS
+from .claims import GROUPS, VERDICTS, group_of, tally
 
 __all__ = ["filter_records", "format_wrapped", "format_markdown"]
 
-_FIELDS = (("quantity", "quantity"), ("condition", "condition"), ("book_text", "book"), ("ours_text", "ours"),
-           ("criterion", "criterion"), ("note", "note"))
+_FIELDS = (("reading", "reading"), ("quantity", "quantity"), ("condition", "condition"), ("book_text", "book"), ("ours_text", "ours"),
+           ("runs", "runs"), ("criterion", "criterion"), ("why", "why"), ("note", "note"))
+_GROUP_TITLES = {"book": "Verdicts on the book (source: book text or a section heading)",
+                 "fogbook": "fogbook's own conclusions (not the book's)",
+                 "model-check": "Model checks (hold by construction; they judge fogbook's model)"}
 
 
 def filter_records(records: Sequence[dict[str, Any]], *, notebooks: Sequence[str] = (),
-                   verdicts: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Claims whose notebook name contains one of ``notebooks`` (case-insensitive, e.g. "08")
-    and whose verdict is one of ``verdicts`` (empty: no filter); an unknown verdict is an error."""
+                   verdicts: Sequence[str] = (), groups: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """Claims whose notebook name contains one of ``notebooks`` (case-insensitive, e.g. "08"), whose
+    verdict is one of ``verdicts`` and whose group is one of ``groups`` (``"book"``, ``"fogbook"``,
+    ``"model-check"``); an empty selection does not filter, an unknown verdict or group is an error."""
     for v in verdicts:
         if v not in VERDICTS:
             raise ValueError(f"verdict must be one of {VERDICTS}, got {v!r}")
+    for g in groups:
+        if g not in GROUPS:
+            raise ValueError(f"group must be one of {GROUPS}, got {g!r}")
     keys = [n.lower() for n in notebooks]
     out = []
     for rec in records:
@@ -33,6 +41,8 @@ def filter_records(records: Sequence[dict[str, Any]], *, notebooks: Sequence[str
         if keys and not any(k in name for k in keys):
             continue
         if verdicts and rec.get("verdict") not in verdicts:
+            continue
+        if groups and group_of(rec) not in groups:
             continue
         out.append(rec)
     return out
@@ -42,24 +52,43 @@ def _text(value: Any) -> str:
     return "" if value in (None, "") else str(value)
 
 
+def _source(rec: dict[str, Any]) -> str:
+    src = _text(rec.get("source")) or "no source"
+    return src if src == "fogbook" or not rec.get("location") else f"{src}: {rec['location']}"
+
+
+def _runs(rec: dict[str, Any]) -> str:
+    ens = rec.get("ensembles") or {}
+    return "; ".join(f"{k + ' ' if k else ''}n = {e['n']}, mean {e['mean']:.4g} ± {e['se']:.2g} (SE), "
+                     f"seeds {e['seeds'][0]}-{e['seeds'][-1]}" for k, e in ens.items())
+
+
+def _block(rec: dict[str, Any], width: int) -> str:
+    kind = "model check" if rec.get("kind") == "model-check" else "claim"
+    head = (f"[{_text(rec.get('verdict')) or 'not evaluated'}] {_text(rec.get('notebook')) or '-'} "
+            f"§{_text(rec.get('section'))} {kind} ({_source(rec)}): {_text(rec.get('statement'))}")
+    lines = textwrap.wrap(head, width, subsequent_indent="    ")
+    for key, label in _FIELDS:
+        value = _runs(rec) if key == "runs" else _text(rec.get(key))
+        if value:
+            lines += textwrap.wrap(value, width, initial_indent=f"  {label:10s}: ", subsequent_indent=" " * 14)
+    return "\n".join(lines)
+
+
 def format_wrapped(records: Sequence[dict[str, Any]], *, width: int = 100) -> str:
-    """Each claim as a wrapped block: notebook, section, verdict and statement, then its fields."""
+    """Each claim as a wrapped block (verdict, notebook, section, source, statement, then its fields), in
+    three groups — verdicts on the book, fogbook's own conclusions, model checks — each with its tally."""
     if not records:
         return "no claims recorded"
     width = max(int(width), 40)
-    blocks = []
-    for rec in records:
-        kind = "model check" if rec.get("kind") == "model-check" else "claim"
-        head = (f"[{_text(rec.get('verdict')) or 'not evaluated'}] {_text(rec.get('notebook')) or '-'} "
-                f"§{_text(rec.get('section'))} {kind}: {_text(rec.get('statement'))}")
-        lines = textwrap.wrap(head, width, subsequent_indent="    ")
-        for key, label in _FIELDS:
-            value = _text(rec.get(key))
-            if value:
-                lines += textwrap.wrap(value, width, initial_indent=f"  {label:10s}: ", subsequent_indent=" " * 14)
-        blocks.append("\n".join(lines))
-    tally = ", ".join(f"{sum(r.get('verdict') == v for r in records)} {v}" for v in VERDICTS)
-    return "\n\n".join(blocks) + f"\n\n{len(records)} claim(s): {tally}"
+    parts = []
+    for group in GROUPS:
+        members = [r for r in records if group_of(r) == group]
+        if members:
+            title = "\n".join(textwrap.wrap(f"== {_GROUP_TITLES[group]}: {tally(members)}", width,
+                                             subsequent_indent="   "))
+            parts.append(title + "\n\n" + "\n\n".join(_block(r, width) for r in members))
+    return "\n\n".join(parts)
 
 
 def _md(value: Any) -> str:
@@ -68,9 +97,10 @@ def _md(value: Any) -> str:
 
 def format_markdown(records: Sequence[dict[str, Any]]) -> str:
     """A Markdown table (notebook, section, claim, quantity, condition, book, ours, verdict, note)."""
-    cols = (("notebook", "notebook"), ("section", "§"), ("statement", "claim"), ("quantity", "quantity"),
+    cols = (("notebook", "notebook"), ("section", "§"), ("statement", "claim"), ("source", "source"),
+            ("location", "location"), ("quantity", "quantity"),
             ("condition", "condition"), ("book_text", "book"), ("ours_text", "ours"), ("verdict", "verdict"),
-            ("note", "note"))
+            ("why", "why"), ("note", "note"))
     lines = ["| " + " | ".join(t for _, t in cols) + " |", "|" + "---|" * len(cols)]
     for rec in records:
         lines.append("| " + " | ".join(_md(rec.get(k)) for k, _ in cols) + " |")

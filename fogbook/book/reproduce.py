@@ -32,7 +32,7 @@ import shutil
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Iterable, Sequence, TextIO
@@ -41,7 +41,11 @@ from . import claims as _claims
 from . import gallery as _gallery
 from .nbtools import execute_notebook
 from .paths import repo_root
+from .._extras import require_modules
 from ..validate import check_int, check_positive
+
+# nbconvert and MathJax are imported where the build is written; their absence is told here, at once
+require_modules("notebooks", "fogbook reproduce", "nbformat", "nbconvert", "jupyter_server_mathjax")
 
 __all__ = [
     "UnknownNotebookError",
@@ -95,14 +99,16 @@ class ReproduceReport:
     build: Path
     results: list[NotebookResult]
     seconds: float
+    recheck_problems: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
-        return all(r.ok for r in self.results)
+        return all(r.ok for r in self.results) and not self.recheck_problems
 
     @property
     def failed(self) -> list[str]:
-        return [r.name for r in self.results if not r.ok]
+        """Names of the notebooks that failed (and ``claims --recheck`` when a stored verdict disagrees)."""
+        return [r.name for r in self.results if not r.ok] + (["claims --recheck"] if self.recheck_problems else [])
 
 
 def default_notebooks_dir() -> Path:
@@ -486,4 +492,9 @@ def reproduce(
           f"; see {build / 'index.html'}", file=out)
     print(f"\nClaim ledger ({build / 'claims.html'}):", file=out)
     print(_claims.format_table(records), file=out, flush=True)
-    return ReproduceReport(build=build, results=ordered, seconds=elapsed)
+    problems = _claims.recheck(records)
+    for line in problems:
+        print(f"recheck FAILED: {line}", file=out)
+    print(f"recheck: {len(records) - len(problems)} of {len(records)} verdicts reproduced from their stored records",
+          file=out, flush=True)
+    return ReproduceReport(build=build, results=ordered, seconds=elapsed, recheck_problems=problems)

@@ -22,11 +22,13 @@ __all__ = [
     "simulate_gyro_error",
 ]
 from .imu import AccelSpec, Imu, ImuData, field_in_body, misalignment_matrix, simulate_accel_error
-from .motion import MotionTruth, Segment, coning_motion, driven, ship_sway, static, turntable, vehicle_sway
+from .motion import (MotionTruth, Segment, coning_motion, driven, moored_ship, ship_sway, static, turntable,
+                     vehicle_sway)
 
 __all__ += [
     "AccelSpec", "Imu", "ImuData", "field_in_body", "misalignment_matrix", "simulate_accel_error",
-    "MotionTruth", "Segment", "coning_motion", "driven", "ship_sway", "static", "turntable", "vehicle_sway",
+    "MotionTruth", "Segment", "coning_motion", "driven", "moored_ship", "ship_sway", "static", "turntable",
+    "vehicle_sway",
 ]
 from .fog import ClosedLoopFog, FogDesign
 from .gnss import GnssData, GnssFault, GnssReceiver
@@ -36,3 +38,6 @@ __all__ += [
     "ClosedLoopFog", "FogDesign", "GnssData", "GnssFault", "GnssReceiver",
     "StressRecord", "StressSpec", "acceleration_factor", "simulate_stress_test",
 ]
+from .thermal import ThermalProfile, ThermalRecord, ThermalSpec, ramp_soak_profile, simulate_thermal_test
+
+__all__ += ["ThermalProfile", "ThermalRecord", "ThermalSpec", "ramp_soak_profile", "simulate_thermal_test"]

@@ -187,7 +187,7 @@ def field_in_body(truth: MotionTruth, field_n_mT) -> np.ndarray:
 
 def _sensor_axis(row: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Projection x @ row of (n, 3) body vectors on one sensor axis, as three axpy passes: a BLAS
-    (n, 3) @ (3, 3) product is no faster and, on a busy machine, its threads can cost 20x more."""
+    (n, 3) @ (3, 3) product is no faster and, on a busy machine, its threads can cost far more."""
     return row[0] * x[:, 0] + row[1] * x[:, 1] + row[2] * x[:, 2]
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "static",
     "ship_sway",
     "vehicle_sway",
+    "moored_ship",
     "turntable",
     "driven",
     "coning_motion",
@@ -374,6 +375,90 @@ def ship_sway(duration: float, fs: float, lat: float, lon: float = 0.0, h: float
     kin = _sway_kinematics(e0, amp[:, None], omega[:, None], ph[:, None], [[heave_amplitude]],
                            [[2.0 * math.pi / heave_period]], [[float(heave_phase)]], lat, lon, h)
     return _truth(kin, duration, fs)
+
+
+def _body_rate_derivative(euler: np.ndarray, rate: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """Time derivative of :func:`body_rate_from_euler` (rad/s^2) from the Euler angles and their first and
+    second derivatives (product rule on [cg th' - sg ct ps', ga' + st ps', sg th' + cg ct ps'])."""
+    st, ct = np.sin(euler[..., 0]), np.cos(euler[..., 0])
+    sg, cg = np.sin(euler[..., 1]), np.cos(euler[..., 1])
+    dth, dga, dps = rate[..., 0], rate[..., 1], rate[..., 2]
+    ath, aga, aps = acc[..., 0], acc[..., 1], acc[..., 2]
+    wx = cg * ath - sg * dga * dth - cg * ct * dga * dps + sg * st * dth * dps - sg * ct * aps
+    wy = aga + ct * dth * dps + st * aps
+    wz = sg * ath + cg * dga * dth - sg * ct * dga * dps - cg * st * dth * dps + cg * ct * aps
+    return np.stack([wx, wy, wz], axis=-1)
+
+
+def moored_ship(duration: float, fs: float, lat: float, lon: float = 0.0, h: float = 0.0,
+                euler0=(0.0, 0.0, 0.0), amplitude=(0.0, 0.0, 0.0), period=(8.0, 10.0, 12.0),
+                phase=(0.0, 0.0, 0.0), linear_amplitude=(0.0, 0.0, 0.0), linear_period=(9.0, 11.0, 7.0),
+                linear_phase=(0.0, 0.0, 0.0), lever_arm=(0.0, 0.0, 0.0)) -> MotionTruth:
+    """Moored ship in six degrees of freedom: angular sway, heave/surge/sway of the hull and an IMU
+    lever arm, with exact truth (Book §5.2, §5.4.1).
+
+    The hull turns about its rotation centre O like :func:`ship_sway` (euler(t) = euler0 +
+    ``amplitude`` sin(2 pi t / ``period`` + ``phase``) per axis [pitch, roll, yaw]). O itself moves
+    about its mooring point (lat, lon, h) by
+
+        s(t) = ``linear_amplitude`` sin(2 pi t / ``linear_period`` + ``linear_phase``)   (m, per axis),
+
+    the axes being [sway (starboard, body X), surge (forward, body Y), heave (up)] of the hull's
+    *mean* heading (the level frame turned by euler0's yaw). The IMU sits at ``lever_arm`` r (m, body
+    axes) from O, so its displacement from the mooring point in local ENU axes is
+
+        d(t) = C_z(yaw0) s(t) + C_bn(t) r,   d' = C_z s' + C_bn [w x] r,
+        d''  = C_z s'' + C_bn ([w' x] + [w x]^2) r       (w = omega_nb^b, exact from the Euler rates),
+
+    and its geodetic position lat0 + d_N/(R_M + h), lon0 + d_E/((R_N + h) cos L0), h + d_U (radii at the
+    mooring point). Velocity and acceleration are the exact time derivatives of that position (as in
+    the other motions), so the increments carry the lever-arm accelerations w' x r + w x (w x r) and
+    the linear motion exactly, to the order of the quadrature. All angles in rad.
+    """
+    lat, lon, h = _check_site(lat, lon, h)
+    e0 = check_angles_rad(as_array(euler0, "euler0", ndim=1, shape=(3,)), "euler0")
+    amp = check_angles_rad(as_array(amplitude, "amplitude", ndim=1, shape=(3,)), "amplitude")
+    per = as_array(period, "period", ndim=1, shape=(3,))
+    ph = as_array(phase, "phase", ndim=1, shape=(3,))
+    lamp = as_array(linear_amplitude, "linear_amplitude", ndim=1, shape=(3,))
+    lper = as_array(linear_period, "linear_period", ndim=1, shape=(3,))
+    lph = as_array(linear_phase, "linear_phase", ndim=1, shape=(3,))
+    r = as_array(lever_arm, "lever_arm", ndim=1, shape=(3,))
+    if np.any(per <= 0) or np.any(lper <= 0):
+        raise ValueError(f"period and linear_period must be > 0 s, got {per} and {lper}")
+    if np.any(lamp < 0):
+        raise ValueError(f"linear_amplitude must be >= 0 m, got {lamp}")
+    if np.any(np.abs(lamp) > 50.0) or np.any(np.abs(r) > 200.0):
+        raise ValueError(f"linear_amplitude (<= 50 m) and lever_arm (<= 200 m) are a ship's motion in metres, got "
+                         f"{lamp} and {r}")
+    omega, lomega = 2.0 * math.pi / per, 2.0 * math.pi / lper
+    cz, sz = math.cos(e0[2]), math.sin(e0[2])
+    C_z = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    r_m, r_n, _, _ = _radii_and_slopes(np.asarray(lat))
+    scale = np.array([1.0 / (float(r_m) + h), 1.0 / ((float(r_n) + h) * math.cos(lat)), 1.0])   # d_N, d_E, d_U
+
+    def attitude(t):
+        val, rate, _ = _sinusoids(amp[:, None], omega[:, None], ph[:, None], t)
+        return e0 + val, rate
+
+    def navigation(t):
+        val, rate, acc = _sinusoids(amp[:, None], omega[:, None], ph[:, None], t)
+        e = e0 + val
+        s, s1, s2 = _sinusoids(lamp[:, None], lomega[:, None], lph[:, None], t)
+        c_bn = dcm_from_euler(e)
+        w = body_rate_from_euler(e, rate)
+        w1 = _body_rate_derivative(e, rate, acc)
+        wr = np.cross(w, r)
+        d0 = s @ C_z.T + c_bn @ r
+        d1 = s1 @ C_z.T + np.einsum("...ij,...j->...i", c_bn, wr)
+        d2 = s2 @ C_z.T + np.einsum("...ij,...j->...i", c_bn, np.cross(w1, r) + np.cross(w, wr))
+        geo = [np.stack([x[..., 1] * scale[0], x[..., 0] * scale[1], x[..., 2]], axis=-1) for x in (d0, d1, d2)]
+        pos = geo[0] + np.array([lat, lon, h])
+        v_n, a_n = _velocity_from_geodetic(pos, geo[1], geo[2])
+        return pos, v_n, a_n
+
+    max_freq = float(max(np.max(omega), np.max(lomega)))
+    return _truth(_Kinematics(attitude, navigation, max_freq), duration, fs)
 
 
 def vehicle_sway(duration: float, fs: float, lat: float, lon: float = 0.0, h: float = 0.0,

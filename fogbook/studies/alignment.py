@@ -12,12 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import alignment as al
+from .._random import check_seeds
 from .. import earth
 from ..rotation import dcm_from_euler, dcm_from_quat
-from ..sim import AccelSpec, FogSpec, Imu, ship_sway, vehicle_sway
-from ..strapdown import NavResult, position_error_m
+from ..ins_errors import STATE, discretize, error_dynamics, noise_input, noise_psd, propagate_covariance
+from ..integration import IntegrationConfig, loosely_coupled_batch
+from ..sim import AccelSpec, FogSpec, GnssReceiver, Imu, moored_ship, ship_sway, vehicle_sway
+from ..strapdown import NavResult, navigate, position_error_m
 from ..units import DEG, from_si, to_si
-from ..validate import as_array, check_int, check_positive
+from ..validate import as_array, check_choice, check_int, check_positive
 
 __all__ = [
     "SwayStudy",
@@ -29,6 +32,8 @@ __all__ = [
     "sampling_study",
     "FineStudy",
     "fine_alignment_run",
+    "FineEnsemble",
+    "fine_alignment_ensemble",
     "GyroModelStudy",
     "gyro_model_study",
     "RealAlignment",
@@ -41,6 +46,18 @@ __all__ = [
     "run_method",
     "position_drift_m",
     "velocity_disturbances",
+    "SHIP_6DOF",
+    "ROBUST_COARSE",
+    "COARSE_VARIANTS",
+    "MOVING_IMU",
+    "six_dof_ship",
+    "CoarseMotionStudy",
+    "coarse_motion_study",
+    "MovingBaseEnsemble",
+    "moving_base_ensemble",
+    "predicted_navigation_covariance",
+    "HandOverStudy",
+    "navigation_after_self_alignment",
 ]
 
 METHODS = ("static", "sway", "inertial")
@@ -54,19 +71,20 @@ def run_method(name: str, dtheta, dv, dt, lat, *, history_step: float | None = N
     if name == "static":
         return al.static_align(dtheta, dv, dt, lat, check_motion=False, **step)
     if name == "sway":
-        return al.sway_compensated_align(dtheta, dv, dt, lat, **step)
+        return al.sway_compensated_align(dtheta, dv, dt, lat, check_heading=False, **step)   # its error is the study
     return al.inertial_frame_align(dtheta, dv, dt, lat, fit="wahba", **step)
 
 
 def method_errors(truth, data, lat, durations, methods=METHODS) -> np.ndarray:
     """(len(methods), len(durations), 3) attitude errors (rad) of each method on the first T s of ``data``
-    (an ImuData or MotionTruth), against ``truth``'s attitude at T."""
+    (an ImuData or MotionTruth), against ``truth``'s attitude at T. Only the final attitude is used, so each
+    method's attitude history stops at the window's end (``history_step=T``: the same result, less work)."""
     out = np.empty((len(methods), len(durations), 3))
     for j, T in enumerate(durations):
         n = int(round(T / data.dt))
         C_true = dcm_from_quat(truth.q_bn[n])
         for i, name in enumerate(methods):
-            r = run_method(name, data.dtheta[:n], data.dv[:n], data.dt, lat)
+            r = run_method(name, data.dtheta[:n], data.dv[:n], data.dt, lat, history_step=float(T))
             out[i, j] = al.attitude_error(r.C_bn, C_true)
     return out
 
@@ -76,13 +94,15 @@ class SwayStudy:
     """Errors of the coarse methods on a parked, rocking vehicle against window length (Book §3.1.4).
 
     errors : (runs, methods, durations, 3) attitude errors phi (rad); durations (s); methods names;
-    net_sway_heading : (runs, durations) the predicted net-sway heading error -Delta_E/(T W cos L) (rad).
+    net_sway_heading : (runs, durations) the predicted net-sway heading error -Delta_E/(T W cos L) (rad);
+    seeds : the seed of each run when they were given (``seeds=``), else None.
     """
 
     durations: np.ndarray
     methods: tuple
     errors: np.ndarray
     net_sway_heading: np.ndarray
+    seeds: tuple | None = None
 
     def rms(self) -> np.ndarray:
         """(methods, durations, 3) RMS over runs (rad)."""
@@ -95,14 +115,22 @@ class SwayStudy:
 
 
 def sway_window_study(durations=(30.0, 60.0, 120.0, 300.0), n_runs: int = 4, *, lat: float = 34.0 * DEG,
-                      fs: float = 50.0, rocking_rms=(2e-4, 2e-4, 5e-5), rng=0) -> SwayStudy:
+                      fs: float = 50.0, rocking_rms=(2e-4, 2e-4, 5e-5), rng=0, seeds=None) -> SwayStudy:
     """``n_runs`` noise-free parked-vehicle records (:func:`fogbook.sim.vehicle_sway`, random yaw), each
-    aligned over each window by the static, sway-compensated and inertial-frame methods."""
+    aligned over each window by the static, sway-compensated and inertial-frame methods.
+
+    ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
+    attitude and rocking from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``); ``n_runs``
+    and ``rng`` are then not used."""
     durations = as_array(durations, "durations", ndim=1, min_len=1)
-    n_runs = check_int(n_runs, "n_runs", minimum=1)
-    gen = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    if seeds is not None:
+        seeds = check_seeds(seeds)
+        gens = [np.random.default_rng(s) for s in seeds]
+    else:
+        n_runs = check_int(n_runs, "n_runs", minimum=1)
+        gens = [np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng] * n_runs
     errs, pred = [], []
-    for _ in range(n_runs):
+    for gen in gens:
         e0 = np.array([gen.normal(0, 0.01), gen.normal(0, 0.01), gen.uniform(-np.pi, np.pi)])
         tr = vehicle_sway(float(durations.max()), fs, lat, euler0=e0, rng=gen, rocking_rms=rocking_rms)
         errs.append(method_errors(tr, tr, lat, durations))
@@ -113,7 +141,7 @@ def sway_window_study(durations=(30.0, 60.0, 120.0, 300.0), n_runs: int = 4, *, 
             delta_n = al.attitude_error(C0, C1)        # net rotation: C1 = exp([delta x]) C0 (nav axes)
             row.append(-delta_n[0] / (T * earth.OMEGA_IE * np.cos(lat)))
         pred.append(row)
-    return SwayStudy(durations, METHODS, np.array(errs), np.array(pred))
+    return SwayStudy(durations, METHODS, np.array(errs), np.array(pred), seeds)
 
 
 @dataclass(frozen=True)
@@ -157,6 +185,30 @@ class StepStudy:
         tilt by the part of the window before the step's midpoint, (t_start + duration/2)/T |Delta_h| (rad)."""
         t_mid = self.step[0] + 0.5 * self.step[1]
         return (t_mid / self.durations) * float(np.hypot(*self.step_n[:2]))
+
+    def formula_deviation(self) -> dict:
+        """How well the formulas explain the step, as relative numbers (one run):
+
+        ``heading``: largest |static heading error / :meth:`predicted_heading_full` - 1| over the windows;
+        ``level``: largest |static level step effect / :meth:`predicted_level_lag` - 1|;
+        ``instantaneous``: the lasting level offset of the 1-s alignments (mean after the settling + 1 s
+        minus mean before the step) over |Delta_h|.
+        """
+        eff = self.step_effect()
+        before = self.inst_err[self.t_inst < self.step[0], :2].mean(axis=0)
+        after = self.inst_err[self.t_inst > self.step[0] + self.step[1] + 1.0, :2].mean(axis=0)
+        return {"heading": float(np.max(np.abs(self.errors[0, :, 2] / self.predicted_heading_full() - 1.0))),
+                "level": float(np.max(np.abs(np.hypot(eff[0, :, 0], eff[0, :, 1]) / self.predicted_level_lag() - 1.0))),
+                "instantaneous": float(np.hypot(*(after - before)) / np.hypot(*self.step_n[:2]))}
+
+    def recovery(self) -> dict:
+        """At the longest window, the step effect of each method against the static one (one run):
+        ``level`` |sway-compensated| / |static| level effect, ``heading_kept`` sway-compensated / static
+        heading effect, ``inertial`` |inertial-frame / static| heading effect (methods in METHODS order)."""
+        eff = self.step_effect()
+        return {"level": float(np.hypot(*eff[1, -1, :2]) / np.hypot(*eff[0, -1, :2])),
+                "heading_kept": float(eff[1, -1, 2] / eff[0, -1, 2]),
+                "inertial": float(abs(eff[2, -1, 2] / eff[0, -1, 2]))}
 
     def summary(self) -> str:
         eff = from_si(self.step_effect(), "arcsec")
@@ -237,15 +289,22 @@ class SamplingStudy:
 
 
 def sampling_study(fs=(25.0, 50.0, 100.0, 200.0), n_samples=(1, 2, 3), *, duration: float = 120.0,
-                   amplitude_deg=(6.0, 4.0, 3.0), lat: float = 34.0 * DEG, coning: str = "optimal") -> SamplingStudy:
-    """Book §5.4.2–§5.4.3: inertial-frame alignment error against sampling and coning compensation."""
+                   amplitude_deg=(6.0, 4.0, 3.0), lat: float = 34.0 * DEG, coning: str = "optimal",
+                   periods=(8.0, 10.0, 12.0), phase=(0.3, 1.0, 2.0)) -> SamplingStudy:
+    """Book §5.4.2–§5.4.3: inertial-frame alignment error against sampling and coning compensation.
+
+    Each algorithm's attitude is compared with the truth at the epoch it refers to, the end of its last
+    complete ``n``-sample update (a record that is not a multiple of ``n`` samples leaves a remainder).
+    ``periods`` (s) and ``phase`` (rad) of the pitch, roll and yaw sway go to :func:`ship_motion`: equal
+    pitch and roll periods a quarter period apart (``phase=(0, pi/2, 0)``) make a coning sway."""
     fs = as_array(fs, "fs", ndim=1, min_len=2)
     errs = np.empty((fs.size, len(n_samples)))
     for i, f in enumerate(fs):
-        tr = ship_motion(duration, float(f), amplitude_deg, lat=lat)
-        C_true = dcm_from_quat(tr.q_bn[-1])
+        tr = ship_motion(duration, float(f), amplitude_deg, lat=lat, periods=periods, phase=phase)
         for j, n in enumerate(n_samples):
             r = al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, lat, n_samples=n, coning=coning, fit="wahba")
+            # the attitude refers to the last complete n-sample update: compare with the truth there
+            C_true = dcm_from_quat(tr.q_bn[int(round(r.duration / tr.dt))])
             errs[i, j] = np.max(np.abs(al.attitude_error(r.C_bn, C_true)))
     return SamplingStudy(fs, tuple(n_samples), errs, duration)
 
@@ -268,6 +327,29 @@ class FineStudy:
         return (f"final phi = {np.round(e, 1)} arcsec; predicted limit = {np.round(l, 1)} arcsec")
 
 
+_FINE_EULER0 = (0.01, -0.02, 0.7)
+
+
+def _fine_motion(sway: str, duration: float, fs: float, lat: float, rng):
+    """The base of the fine-alignment runs: a rocking vehicle (random, from ``rng``) or the 3/2/1 deg ship sway."""
+    check_choice(sway, "sway", ("vehicle", "ship"))
+    if sway == "vehicle":
+        return vehicle_sway(duration, fs, lat, euler0=_FINE_EULER0, rng=rng)
+    return ship_motion(duration, fs, (3.0, 2.0, 1.0), lat=lat, euler0=_FINE_EULER0)
+
+
+def _fine_imu(gb, ab, arw_deg_sqrt_h: float, vrw_ug_sqrt_hz: float) -> Imu:
+    return Imu(gyro=[FogSpec(bias_deg_h=b, arw_deg_sqrt_h=arw_deg_sqrt_h) for b in gb],
+               accel=[AccelSpec(bias_ug=b, vrw_ug_sqrt_hz=vrw_ug_sqrt_hz) for b in ab])
+
+
+def _fine_filter_options(arw_deg_sqrt_h: float, vrw_ug_sqrt_hz: float, fine_options: dict) -> dict:
+    opts = dict(gyro_bias_sigma=to_si(0.05, "deg/h"), accel_bias_sigma=to_si(300.0, "ug"),
+                arw=to_si(max(arw_deg_sqrt_h, 1e-4), "deg/sqrt(h)"), vrw=to_si(max(vrw_ug_sqrt_hz, 1.0), "ug/sqrt(Hz)"))
+    opts.update(fine_options)
+    return opts
+
+
 def fine_alignment_run(gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bias_ug=(100.0, -50.0, 80.0), *,
                        duration: float = 600.0, coarse_time: float = 60.0, fs: float = 50.0, lat: float = 34.0 * DEG,
                        sway: str = "vehicle", arw_deg_sqrt_h: float = 0.0, vrw_ug_sqrt_hz: float = 0.0,
@@ -275,23 +357,75 @@ def fine_alignment_run(gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bias_ug=(100.0
     """Self-alignment (inertial-frame coarse + Kalman fine) of a biased IMU on a swaying base."""
     gb = as_array(gyro_bias_deg_h, "gyro_bias_deg_h", ndim=1, shape=(3,))
     ab = as_array(accel_bias_ug, "accel_bias_ug", ndim=1, shape=(3,))
-    e0 = (0.01, -0.02, 0.7)
-    if sway == "vehicle":
-        tr = vehicle_sway(duration, fs, lat, euler0=e0, rng=rng)
-    else:
-        tr = ship_motion(duration, fs, (3.0, 2.0, 1.0), lat=lat, euler0=e0)
-    imu = Imu(gyro=[FogSpec(bias_deg_h=b, arw_deg_sqrt_h=arw_deg_sqrt_h) for b in gb],
-              accel=[AccelSpec(bias_ug=b, vrw_ug_sqrt_hz=vrw_ug_sqrt_hz) for b in ab])
+    tr = _fine_motion(sway, duration, fs, lat, rng)
+    imu = _fine_imu(gb, ab, arw_deg_sqrt_h, vrw_ug_sqrt_hz)
     d = imu.measure(tr, rng=rng)
-    opts = dict(gyro_bias_sigma=to_si(0.05, "deg/h"), accel_bias_sigma=to_si(300.0, "ug"),
-                arw=to_si(max(arw_deg_sqrt_h, 1e-4), "deg/sqrt(h)"), vrw=to_si(max(vrw_ug_sqrt_hz, 1.0), "ug/sqrt(Hz)"))
-    opts.update(fine_options)
+    opts = _fine_filter_options(arw_deg_sqrt_h, vrw_ug_sqrt_hz, fine_options)
     res = al.self_align(d.dtheta, d.dv, d.dt, lat, coarse_time=coarse_time, vel_noise=vel_noise, **opts)
     idx = np.round(res.fine.t / d.dt).astype(int)
     C_true = dcm_from_quat(tr.q_bn[idx])
-    from_euler = np.array([al.attitude_error(dcm_from_euler(e), C) for e, C in zip(res.fine.euler_history, C_true)])
+    from_euler = al.attitude_error(dcm_from_euler(res.fine.euler_history), C_true)
     limit = al.coarse_align_errors(C_true[-1], to_si(ab, "ug"), to_si(gb, "deg/h"), lat)
     return FineStudy(res, res.fine.t, from_euler, limit)
+
+
+@dataclass(frozen=True)
+class FineEnsemble:
+    """Self-alignments of one biased, noisy IMU on one base, one per seed (Book §3.2, §5.3).
+
+    seeds : the seeds of the IMU noise; err : (runs, 3) true phi [phi_E, phi_N, phi_U] at the end (rad);
+    limit : (3,) the bias limit [phi_E, phi_N, phi_U] of :func:`fogbook.alignment.coarse_align_errors`
+    at the final attitude (rad); sigma : (3,) the filter's final 1-sigma (rad, mean over runs);
+    fine_time : length of the Kalman stage (s); arw_heading : the heading 1-sigma the gyro ARW alone
+    gives a static alignment of that length, N / (W cos L sqrt(fine_time)) (rad); lat (rad).
+    """
+
+    seeds: tuple
+    err: np.ndarray
+    limit: np.ndarray
+    sigma: np.ndarray
+    fine_time: float
+    arw_heading: float
+    lat: float
+
+    def excess(self) -> np.ndarray:
+        """(runs, 3) |phi| - |limit| per axis (rad): negative where a run ends better than the static limit."""
+        return np.abs(self.err) - np.abs(self.limit)
+
+    def summary(self) -> str:
+        e, l = from_si(self.err, "arcsec"), from_si(self.limit, "arcsec")
+        return (f"{len(self.seeds)} runs: mean phi = {np.round(e.mean(0), 1)} arcsec, heading "
+                f"{e[:, 2].min():.0f} ... {e[:, 2].max():.0f}; bias limit = {np.round(l, 1)} arcsec")
+
+
+def fine_alignment_ensemble(seeds, gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bias_ug=(100.0, -50.0, 80.0), *,
+                            duration: float = 400.0, coarse_time: float = 60.0, fs: float = 25.0,
+                            lat: float = 34.0 * DEG, sway: str = "ship", arw_deg_sqrt_h: float = 0.005,
+                            vrw_ug_sqrt_hz: float = 0.0, vel_noise: float = 1e-3, **fine_options) -> FineEnsemble:
+    """:func:`fine_alignment_run` once per seed of ``seeds`` with sensor noise (ARW, VRW), final errors only.
+
+    The base is simulated once (``sway="ship"``: deterministic; ``"vehicle"``: drawn from the first
+    seed) and each seed draws the IMU noise; the filter options are those of :func:`fine_alignment_run`.
+    """
+    seeds = tuple(int(check_int(s, "seed", minimum=0)) for s in seeds)
+    if len(seeds) < 2:
+        raise ValueError("fine_alignment_ensemble needs two or more seeds")
+    gb = as_array(gyro_bias_deg_h, "gyro_bias_deg_h", ndim=1, shape=(3,))
+    ab = as_array(accel_bias_ug, "accel_bias_ug", ndim=1, shape=(3,))
+    tr = _fine_motion(sway, duration, fs, lat, seeds[0])
+    imu = _fine_imu(gb, ab, arw_deg_sqrt_h, vrw_ug_sqrt_hz)
+    opts = _fine_filter_options(arw_deg_sqrt_h, vrw_ug_sqrt_hz, fine_options)
+    errs, sig = [], []
+    for seed in seeds:
+        d = imu.measure(tr, rng=seed)
+        res = al.self_align(d.dtheta, d.dv, d.dt, lat, coarse_time=coarse_time, vel_noise=vel_noise, **opts)
+        errs.append(al.attitude_error(res.C_bn, dcm_from_quat(tr.q_bn[res.n_used])))
+        sig.append(res.sigma)
+    C_end = dcm_from_quat(tr.q_bn[res.n_used])
+    limit = al.coarse_align_errors(C_end, to_si(ab, "ug"), to_si(gb, "deg/h"), lat)
+    fine_time = float(res.fine.t[-1] - res.fine.t[0])
+    arw_heading = float(to_si(arw_deg_sqrt_h, "deg/sqrt(h)") / (earth.OMEGA_IE * np.cos(lat) * np.sqrt(fine_time)))
+    return FineEnsemble(seeds, np.array(errs), limit, np.mean(sig, axis=0), fine_time, arw_heading, float(lat))
 
 
 @dataclass(frozen=True)
@@ -301,7 +435,8 @@ class GyroModelStudy:
     heading_error : dict (truth, model) -> (runs,) phi_U at the end of alignment (rad); nees : dict
     (truth, model) -> (runs,) phi_U^2 / sigma_U^2 at the end (consistency: about 1 for a matched model);
     nav_drift : dict (truth, model) -> (runs,) horizontal position drift (m) after ``nav_time`` s of
-    free-inertial navigation with the filter's bias estimates removed (Book §3.4 in free inertial).
+    free-inertial navigation with the filter's bias estimates removed (Book §3.4 in free inertial);
+    seeds : the seed of each run when they were given (``seeds=``), else None.
     """
 
     truths: tuple
@@ -312,6 +447,7 @@ class GyroModelStudy:
     tc_s: float
     duration: float
     nav_time: float
+    seeds: tuple | None = None
 
     def table(self) -> str:
         lines = [f"{'truth':>9} {'model':>9} {'RMS phi_U (arcsec)':>19} {'mean NEES':>10} "
@@ -328,20 +464,29 @@ class GyroModelStudy:
 
 
 def gyro_model_study(n_runs: int = 4, *, duration: float = 600.0, nav_time: float = 600.0, fs: float = 20.0,
-                     lat: float = 34.0 * DEG, sigma_deg_h: float = 0.02, tc_s: float = 200.0, rng=0) -> GyroModelStudy:
+                     lat: float = 34.0 * DEG, sigma_deg_h: float = 0.02, tc_s: float = 200.0, rng=0,
+                     seeds=None) -> GyroModelStudy:
     """Simulate both gyro-error truths (constant bias of ``sigma_deg_h`` 1-sigma, or a first-order Markov
     bias of the same sigma and correlation time ``tc_s``), align each with both filter models over
     ``duration`` s on a rocking vehicle (inertial-frame coarse + Kalman fine), then navigate ``nav_time`` s
-    free-inertially with the estimated biases removed."""
-    n_runs = check_int(n_runs, "n_runs", minimum=1)
-    gen = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    free-inertially with the estimated biases removed.
+
+    ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
+    motion, biases and noise from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``);
+    ``n_runs`` and ``rng`` are then not used."""
+    if seeds is not None:
+        seeds = check_seeds(seeds)
+        gens = [np.random.default_rng(s) for s in seeds]
+    else:
+        n_runs = check_int(n_runs, "n_runs", minimum=1)
+        gens = [np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng] * n_runs
     truths, models = ("constant", "markov"), ("constant", "markov")
     herr = {(t, m): [] for t in truths for m in models}
     nees = {(t, m): [] for t in truths for m in models}
     drift = {(t, m): [] for t in truths for m in models}
     nav_time = check_positive(nav_time, "nav_time")
     sigma = to_si(sigma_deg_h, "deg/h")
-    for _ in range(n_runs):
+    for gen in gens:
         e0 = (0.0, 0.0, gen.uniform(-np.pi, np.pi))
         tr = vehicle_sway(duration + nav_time, fs, lat, euler0=e0, rng=gen)
         for t in truths:
@@ -363,7 +508,7 @@ def gyro_model_study(n_runs: int = 4, *, duration: float = 600.0, nav_time: floa
                                                   vertical="fixed")
                 drift[t, m].append(float(np.hypot(*position_drift_m(nav)[-1, :2])))
     arrays = [{k: np.array(v) for k, v in x.items()} for x in (herr, nees, drift)]
-    return GyroModelStudy(truths, models, *arrays, tc_s, duration, nav_time)
+    return GyroModelStudy(truths, models, *arrays, tc_s, duration, nav_time, seeds)
 
 
 @dataclass(frozen=True)
@@ -410,7 +555,7 @@ def real_record_alignment(record, window: float = 300.0, *, sub_windows=((0.0, 1
                 accel_bias_sigma=to_si(300.0, "ug"), vel_noise=vel_noise)
     res = {
         "static": al.static_align(th, dv, dt, lat, check_motion=False),
-        "sway-compensated": al.sway_compensated_align(th, dv, dt, lat),
+        "sway-compensated": al.sway_compensated_align(th, dv, dt, lat, check_heading=False),   # compared below
         "inertial two-point": al.inertial_frame_align(th, dv, dt, lat, h=record.h, fit="two-point"),
         "inertial wahba": al.inertial_frame_align(th, dv, dt, lat, h=record.h, fit="wahba"),
         "self-align (kalman)": al.self_align(th, dv, dt, lat, h=record.h, **opts),
@@ -455,3 +600,381 @@ def velocity_disturbances(nav: NavResult, *, smooth_s: float = 10.0, threshold: 
     dev = np.hypot(*(v - mean).T)
     dev[:k] = dev[-k:] = 0.0
     return np.unique(np.floor(nav.t[dev > threshold] / 10.0) * 10.0)
+
+
+# ----------------------------------------------------------------------------------- moving base (§5.4.1, §5.5)
+#: fogbook's 6-DOF moored-ship test motion (Book §5.4.1 reading): pitch/roll/yaw sway of 4/6/2 deg at
+#: 8/10/12 s, sway/surge/heave of the hull's rotation centre of 0.3/0.4/0.5 m at 9/11/7 s, and an IMU
+#: mounted 2.7 m from that centre (1 m starboard, 2 m forward, 1.5 m up)
+SHIP_6DOF = {"amplitude_deg": (4.0, 6.0, 2.0), "period": (8.0, 10.0, 12.0), "phase": (0.3, 1.0, 2.0),
+             "linear_amplitude": (0.3, 0.4, 0.5), "linear_period": (9.0, 11.0, 7.0), "linear_phase": (0.5, 1.5, 2.5),
+             "lever_arm": (1.0, 2.0, 1.5)}
+
+#: the coarse vectors robust to periodic linear motion (:func:`fogbook.alignment.inertial_frame_align`)
+ROBUST_COARSE = {"fit": "wahba", "observation": "position", "offset": True, "lowpass": 10.0}
+
+#: coarse variants compared on the moving base: the book's vectors (two-point, Wahba) and the robust options
+COARSE_VARIANTS = {
+    "velocity two-point (present)": {"fit": "two-point"},
+    "velocity Wahba (present)": {"fit": "wahba"},
+    "velocity + offset": {"fit": "wahba", "offset": True},
+    "velocity + offset + low-pass": {"fit": "wahba", "offset": True, "lowpass": 10.0},
+    "position + offset": {"fit": "wahba", "observation": "position", "offset": True},
+    "position + offset + low-pass": dict(ROBUST_COARSE),
+    "position + offset + low-pass + lever arm": dict(ROBUST_COARSE, lever_arm="given"),
+}
+
+
+def six_dof_ship(duration: float, fs: float, *, lat: float = 34.0 * DEG, euler0=(0.01, -0.02, 0.7),
+                 linear: float = 1.0, lever: bool = True, rng=None, **overrides):
+    """The 6-DOF moored ship :data:`SHIP_6DOF` as a :class:`fogbook.sim.MotionTruth` (exact truth).
+
+    ``linear`` scales the sway/surge/heave amplitudes (0: angular sway only); ``lever=False`` puts the IMU
+    at the rotation centre. ``rng`` (a seed) draws other periods (6–14 s) and phases for the angular and
+    the linear motion, amplitudes unchanged: a different sea for comparisons across motions. ``overrides``
+    replace entries of :data:`SHIP_6DOF` (e.g. ``linear_amplitude=(0.05, 0, 0)``).
+    """
+    spec = dict(SHIP_6DOF, **overrides)
+    if rng is not None:
+        gen = np.random.default_rng(rng)
+        spec.update(period=tuple(gen.uniform(6.0, 14.0, 3)), phase=tuple(gen.uniform(0, 2 * np.pi, 3)),
+                    linear_period=tuple(gen.uniform(6.0, 14.0, 3)), linear_phase=tuple(gen.uniform(0, 2 * np.pi, 3)))
+    return moored_ship(duration, fs, lat, euler0=euler0, amplitude=to_si(np.asarray(spec["amplitude_deg"], float), "deg"),
+                       period=spec["period"], phase=spec["phase"],
+                       linear_amplitude=linear * np.asarray(spec["linear_amplitude"], float),
+                       linear_period=spec["linear_period"], linear_phase=spec["linear_phase"],
+                       lever_arm=np.asarray(spec["lever_arm"], float) if lever else np.zeros(3))
+
+
+def _coarse(name_opts: dict, dtheta, dv, dt, lat, lever_arm, T):
+    opts = dict(name_opts)
+    if opts.get("lever_arm") == "given":
+        opts["lever_arm"] = lever_arm
+    return al.inertial_frame_align(dtheta, dv, dt, lat, history_step=T, min_time=min(T, 40.0), **opts)
+
+
+@dataclass(frozen=True)
+class CoarseMotionStudy:
+    """Coarse-alignment errors on noise-free 6-DOF moored-ship motions (Book §5.4.1).
+
+    durations (s); variants : names (keys of :data:`COARSE_VARIANTS`); errors : (runs, variants, durations, 3)
+    attitude errors phi (rad); seeds : the sea of each run (:func:`six_dof_ship` ``rng``; None: the fixed motion).
+    """
+
+    durations: np.ndarray
+    variants: tuple
+    errors: np.ndarray
+    seeds: tuple
+
+    def rms_heading(self) -> np.ndarray:
+        """(variants, durations) RMS |phi_U| over the runs (rad)."""
+        return np.sqrt(np.mean(self.errors[..., 2] ** 2, axis=0))
+
+    def table(self) -> str:
+        r = from_si(self.rms_heading(), "arcsec")
+        head = f"{'coarse vectors':>42} " + " ".join(f"{f'{T:.0f} s':>10}" for T in self.durations)
+        return "\n".join([head] + [f"{v:>42} " + " ".join(f"{x:10.1f}" for x in r[i])
+                                   for i, v in enumerate(self.variants)])
+
+    def summary(self) -> str:
+        return "RMS heading error (arcsec)\n" + self.table()
+
+
+def coarse_motion_study(seeds, durations=(60.0, 120.0, 300.0), *, fs: float = 25.0, lat: float = 34.0 * DEG,
+                        variants=tuple(COARSE_VARIANTS), linear: float = 1.0, lever: bool = True) -> CoarseMotionStudy:
+    """Each coarse variant of :data:`COARSE_VARIANTS` on the first T s of noise-free :func:`six_dof_ship`
+    records, one sea per seed (random periods and phases), error against the exact truth at T."""
+    seeds = check_seeds(seeds)
+    durations = as_array(durations, "durations", ndim=1, min_len=1)
+    errs = np.empty((len(seeds), len(variants), durations.size, 3))
+    for i, s in enumerate(seeds):
+        tr = six_dof_ship(float(durations.max()), fs, lat=lat, linear=linear, lever=lever, rng=s)
+        r = np.asarray(SHIP_6DOF["lever_arm"], float) if lever else np.zeros(3)
+        for j, name in enumerate(variants):
+            for k, T in enumerate(durations):
+                n = int(round(T * fs))
+                res = _coarse(COARSE_VARIANTS[name], tr.dtheta[:n], tr.dv[:n], tr.dt, lat, r, float(T))
+                errs[i, j, k] = al.attitude_error(res.C_bn, dcm_from_quat(tr.q_bn[int(round(res.duration / tr.dt))]))
+    return CoarseMotionStudy(durations, tuple(variants), errs, seeds)
+
+
+#: the FOG IMU of the moving-base ensembles: turn-on biases drawn per run (1-sigma), white noise
+MOVING_IMU = {"gyro_bias_deg_h": 0.01, "accel_bias_ug": 50.0, "arw_deg_sqrt_h": 0.005, "vrw_ug_sqrt_hz": 10.0}
+
+
+def _moving_imus(truth, seeds, spec: dict):
+    """One IMU record per seed: biases drawn N(0, sigma) per axis from the seed, then the noise."""
+    out = []
+    for s in seeds:
+        gen = np.random.default_rng(s)
+        gb = gen.normal(0.0, spec["gyro_bias_deg_h"], 3)
+        ab = gen.normal(0.0, spec["accel_bias_ug"], 3)
+        imu = Imu(gyro=[FogSpec(bias_deg_h=b, arw_deg_sqrt_h=spec["arw_deg_sqrt_h"]) for b in gb],
+                  accel=[AccelSpec(bias_ug=b, vrw_ug_sqrt_hz=spec["vrw_ug_sqrt_hz"]) for b in ab])
+        out.append((imu.measure(truth, rng=gen), gb, ab))
+    return out
+
+
+def _filter_options(spec: dict) -> dict:
+    """The fine filter's sensor model: exactly the simulated one (biases' 1-sigma, ARW, VRW)."""
+    return dict(gyro_bias_sigma=to_si(spec["gyro_bias_deg_h"], "deg/h"),
+                accel_bias_sigma=to_si(spec["accel_bias_ug"], "ug"), arw=to_si(spec["arw_deg_sqrt_h"], "deg/sqrt(h)"),
+                vrw=to_si(spec["vrw_ug_sqrt_hz"], "ug/sqrt(Hz)"))
+
+
+METHODS_MOVING = ("present", "robust")
+
+
+def _align_batch(datas, dt, lat, method: str, *, coarse_time: float, duration: float, spec: dict,
+                 lever_arm: str | None, vel_noise: float | None):
+    """Self-align each record with ``method``: "present" is :func:`fogbook.alignment.self_align`'s default
+    (inertial-frame Wahba on velocity vectors, 12-state filter with white velocity noise); "robust" the
+    moving-base options (position vectors with offset and low-pass, lever arm, oscillator disturbance)."""
+    check_choice(method, "method", METHODS_MOVING)
+    Nc = int(round(coarse_time / dt))
+    Nc -= Nc % 2
+    N = int(round(duration / dt))
+    Nf = (N - Nc) - (N - Nc) % 2
+    opts = _filter_options(spec)
+    coarse, dists = [], []
+    for d in datas:
+        th, v = d.dtheta[:Nc], d.dv[:Nc]
+        if method == "present":
+            coarse.append(al.inertial_frame_align(th, v, dt, lat, fit="wahba", history_step=coarse_time))
+        else:
+            c = al.inertial_frame_align(th, v, dt, lat, history_step=coarse_time, **ROBUST_COARSE)
+            coarse.append(c)
+            dists.append(al.estimate_velocity_disturbance(th, v, dt, lat, c.C_bn))
+    th = np.stack([d.dtheta[Nc:Nc + Nf] for d in datas])
+    dv = np.stack([d.dv[Nc:Nc + Nf] for d in datas])
+    C0 = np.stack([c.C_bn for c in coarse])
+    if method == "present":
+        fine = al.fine_align_batch(th, dv, dt, lat, C0, t0=Nc * dt, vel_noise=0.01 if vel_noise is None else vel_noise,
+                                   **opts)
+    else:
+        lev = {} if lever_arm is None else (
+            {"estimate_lever_arm": True, "lever_arm_sigma": 3.0} if lever_arm == "estimate"
+            else {"lever_arm": np.asarray(SHIP_6DOF["lever_arm"], float)})
+        fine = al.fine_align_batch(th, dv, dt, lat, C0, t0=Nc * dt, vel_noise=1e-3 if vel_noise is None else vel_noise,
+                                   disturbance=dists, **lev, **opts)
+    out = []
+    for c, f in zip(coarse, fine):
+        n_used = Nc + int(round((f.t[-1] - f.t[0]) / dt))
+        out.append(al.SelfAlignResult(f.C_bn, float(f.t[-1]), n_used, c, f, f.attitude_sigma, f.gyro_bias,
+                                      f.accel_bias))
+    return out
+
+
+@dataclass(frozen=True)
+class MovingBaseEnsemble:
+    """Self-alignments of a biased, noisy FOG IMU on the 6-DOF moored ship, one per seed (Book §5.3, §5.4.1).
+
+    seeds; method : "present" or "robust"; linear : scale of the linear motion (0: angular sway only);
+    err : (runs, 3) true phi at the end (rad); sigma : (runs, 3) the filter's own 1-sigma (rad);
+    coarse_err : (runs, 3) phi of the coarse stage (rad); results : the SelfAlignResults; duration (s).
+    """
+
+    seeds: tuple
+    method: str
+    linear: float
+    err: np.ndarray
+    sigma: np.ndarray
+    coarse_err: np.ndarray
+    results: tuple
+    duration: float
+
+    def nees(self, axis: int = 2) -> np.ndarray:
+        """(runs,) (phi / sigma)^2 of one axis (default heading)."""
+        return (self.err[:, axis] / self.sigma[:, axis]) ** 2
+
+    def attitude_nees(self) -> np.ndarray:
+        """(runs,) phi' P_phi^-1 phi / 3 with the filter's full 3x3 attitude covariance (mean 1 when consistent)."""
+        P = np.stack([r.fine.P[:3, :3] for r in self.results])
+        return np.einsum("ri,ri->r", self.err, np.linalg.solve(P, self.err[..., None])[..., 0]) / 3.0
+
+    def summary(self) -> str:
+        e = from_si(self.err[:, 2], "arcsec")
+        return (f"{self.method}, linear x{self.linear:g}: RMS phi_U {np.sqrt(np.mean(e**2)):.0f} arcsec, mean sigma_U "
+                f"{from_si(self.sigma[:, 2].mean(), 'arcsec'):.0f} arcsec, mean NEES {self.nees().mean():.2f}")
+
+
+def moving_base_ensemble(seeds, *, method: str = "robust", linear: float = 1.0, lever: bool = True,
+                         duration: float = 480.0, coarse_time: float | None = None, fs: float = 25.0,
+                         lat: float = 34.0 * DEG, imu: dict | None = None, lever_arm: str | None = "estimate",
+                         vel_noise: float | None = None) -> MovingBaseEnsemble:
+    """Self-alignment on :func:`six_dof_ship` (the fixed sea; ``linear``/``lever`` as there), one run per seed:
+    each seed draws the IMU's turn-on biases (1-sigma of :data:`MOVING_IMU` or ``imu``) and its noise.
+
+    ``method="present"``: the book's inertial-frame vectors (velocity, Wahba) over ``coarse_time`` (default
+    60 s) and the 12-state filter with white velocity noise (``vel_noise`` default 0.01 m/s, fine_align's);
+    ``"robust"``: position vectors with offset and 10-s low-pass over ``coarse_time`` (default 120 s), the
+    disturbance estimated from the coarse window, ``lever_arm`` "estimate" (filter states), "given" or None,
+    ``vel_noise`` default 1e-3 m/s. Both filters get the simulated sensor model."""
+    seeds = check_seeds(seeds)
+    spec = dict(MOVING_IMU, **(imu or {}))
+    if coarse_time is None:
+        coarse_time = 60.0 if method == "present" else 120.0
+    truth = six_dof_ship(duration, fs, lat=lat, linear=linear, lever=lever)
+    datas = [d for d, _, _ in _moving_imus(truth, seeds, spec)]
+    res = _align_batch(datas, truth.dt, lat, method, coarse_time=coarse_time, duration=duration, spec=spec,
+                       lever_arm=lever_arm, vel_noise=vel_noise)
+    err = np.array([al.attitude_error(r.C_bn, dcm_from_quat(truth.q_bn[r.n_used])) for r in res])
+    sig = np.array([r.sigma for r in res])
+    ce = np.array([al.attitude_error(r.coarse.C_bn, dcm_from_quat(truth.q_bn[int(round(r.coarse.duration / truth.dt))]))
+                   for r in res])
+    return MovingBaseEnsemble(seeds, method, float(linear), err, sig, ce, tuple(res), float(duration))
+
+
+def _position_sigma_m(P: np.ndarray, lat: float, h: float) -> np.ndarray:
+    """(..., 2) east and north 1-sigma (m) from 15-state covariances (..., 15, 15)."""
+    r_m, r_n = earth.radii(lat)
+    return np.stack([np.sqrt(P[..., 7, 7]) * (r_n + h) * np.cos(lat), np.sqrt(P[..., 6, 6]) * (r_m + h)], axis=-1)
+
+
+def predicted_navigation_covariance(result: al.SelfAlignResult, spec: dict, duration: float, step: float,
+                                    lat: float, h: float = 0.0, *, cross_terms: bool = True):
+    """The phi-angle model's covariance of free navigation after a self-alignment (Book §5.5 hand-over):
+    P0 = the alignment's covariance (:meth:`fogbook.alignment.SelfAlignResult.nav_covariance`, position
+    known), or only its diagonal (``cross_terms=False``), propagated at rest with the alignment's attitude
+    (:func:`fogbook.ins_errors.error_dynamics`, vertical channel held) and the IMU's white noise.
+    Returns (t, P) with t (k+1,) = 0, step, ... and P (k+1, 15, 15)."""
+    P0 = result.nav_covariance()
+    if not cross_terms:
+        P0 = np.diag(np.diag(P0))
+    dv_up = STATE.index("dv_U")
+    P0[dv_up, :], P0[:, dv_up] = 0.0, 0.0
+    g = float(earth.normal_gravity(lat, h))
+    F = error_dynamics(lat, h, np.zeros(3), np.array([0.0, 0.0, g]), result.C_bn, vertical="fixed")
+    G = noise_input(result.C_bn, vertical="fixed")
+    Qc = noise_psd(to_si(spec["arw_deg_sqrt_h"], "deg/sqrt(h)"), to_si(spec["vrw_ug_sqrt_hz"], "ug/sqrt(Hz)"))
+    Phi, Qd = discretize(F, G, Qc, step)
+    k = int(round(duration / step))
+    return step * np.arange(k + 1), propagate_covariance(Phi, Qd, P0, k)
+
+
+@dataclass(frozen=True)
+class HandOverStudy:
+    """Free and GNSS-aided navigation after a self-alignment on the 6-DOF moored ship (Book §5.5).
+
+    seeds; t : (k,) times since the hand-over (s); pos_err : (runs, k, 2) east/north error of free
+    navigation (m); sigma : (runs, k, 2) the phi-angle model's 1-sigma from the alignment covariance (m);
+    sigma_diag : the same from its diagonal only (cross terms dropped); align_err, align_sigma : (runs, 3)
+    attitude error and 1-sigma at the hand-over (rad); t_fix : (f,) GNSS fix times since the hand-over
+    (s); gnss_pos_err : (runs, f, 2) east/north error of the INS/GNSS solution (m); gnss_att_err,
+    gnss_att_sigma : (runs, f, 3) its attitude error and the filter's 1-sigma (rad) with P0 = the alignment
+    covariance; gnss_att_sigma_default, gnss_att_err_default : the same with the filter's default diagonal P0.
+    """
+
+    seeds: tuple
+    t: np.ndarray
+    pos_err: np.ndarray
+    sigma: np.ndarray
+    sigma_diag: np.ndarray
+    align_err: np.ndarray
+    align_sigma: np.ndarray
+    t_fix: np.ndarray
+    gnss_pos_err: np.ndarray
+    gnss_att_err: np.ndarray
+    gnss_att_sigma: np.ndarray
+    gnss_att_err_default: np.ndarray
+    gnss_att_sigma_default: np.ndarray
+
+    def index(self, t: float) -> int:
+        """Index of the sample time nearest ``t`` (s since the hand-over)."""
+        return int(np.argmin(np.abs(self.t - t)))
+
+    def nees(self, t: float, *, cross_terms: bool = True) -> np.ndarray:
+        """(runs,) horizontal NEES / 2 at time t: (e_E/sigma_E)^2 + (e_N/sigma_N)^2 over 2 (mean 1 if consistent)."""
+        i = self.index(t)
+        s = self.sigma if cross_terms else self.sigma_diag
+        return np.mean((self.pos_err[:, i] / s[:, i]) ** 2, axis=1)
+
+    def summary(self) -> str:
+        i = -1
+        rms = np.sqrt(np.mean(np.sum(self.pos_err[:, i] ** 2, axis=1)))
+        pred = np.sqrt(np.mean(np.sum(self.sigma[:, i] ** 2, axis=1)))
+        return (f"{len(self.seeds)} runs: horizontal error after {self.t[i]:.0f} s RMS {rms:.0f} m, predicted "
+                f"{pred:.0f} m; INS/GNSS RMS {np.sqrt(np.mean(np.sum(self.gnss_pos_err[:, -1] ** 2, axis=1))):.1f} m")
+
+
+def navigation_after_self_alignment(seeds, *, nav_time: float = 3600.0, align_time: float = 480.0,
+                                    coarse_time: float = 120.0, fs: float = 10.0, lat: float = 34.0 * DEG,
+                                    step: float = 60.0, imu: dict | None = None, gnss_rate: float = 1.0,
+                                    gnss_sigma_m: float = 1.5, gnss_time: float = 300.0,
+                                    gnss_runs: int = 12) -> HandOverStudy:
+    """Self-align on :func:`six_dof_ship` (robust options, :func:`moving_base_ensemble`), then hand over
+    (Book §5.5): attitude, the filter's velocity and bias estimates start (a) free-inertial navigation
+    (:func:`fogbook.strapdown.navigate`, vertical channel held) for ``nav_time`` s, compared every ``step``
+    s with the phi-angle model's prediction from the alignment covariance
+    (:func:`predicted_navigation_covariance`, with and without its cross terms), and (b) loosely coupled
+    INS/GNSS (:func:`fogbook.integration.loosely_coupled_batch`, position fixes at ``gnss_rate`` Hz of
+    ``gnss_sigma_m`` m) for ``gnss_time`` s on the first ``gnss_runs`` seeds, with P0 = the alignment
+    covariance and with the filter's default diagonal P0 (attitude 1-sigma 21, 21, 206 arcsec). The
+    ship stays moored throughout. (The integration filter linearises with the mean specific force
+    between fixes: on the heaving ship keep fixes at about 1 Hz, shorter than the sea's periods.)"""
+    seeds = check_seeds(seeds)
+    spec = dict(MOVING_IMU, **(imu or {}))
+    truth = six_dof_ship(align_time + nav_time, fs, lat=lat)
+    dt = truth.dt
+    draws = _moving_imus(truth, seeds, spec)
+    datas = [d for d, _, _ in draws]
+    res = _align_batch(datas, dt, lat, "robust", coarse_time=coarse_time, duration=align_time, spec=spec,
+                       lever_arm="estimate", vel_noise=None)
+    n0 = res[0].n_used
+    if any(r.n_used != n0 for r in res):
+        raise RuntimeError("the alignments of one batch must end at the same sample")
+    N = (truth.n - n0) - (truth.n - n0) % 2
+    th = np.stack([d.dtheta[n0:n0 + N] - r.gyro_bias * dt for d, r in zip(datas, res)])
+    dv = np.stack([d.dv[n0:n0 + N] - r.accel_bias * dt for d, r in zip(datas, res)])
+    q0 = np.stack([r.q_bn for r in res])
+    v0 = np.stack([r.fine.velocity[-1] for r in res])
+    p0 = truth.pos[n0]
+    nav = navigate(th, dv, dt, att0=q0, vel0=v0, pos0=p0, vertical="fixed", t0=res[0].t_end)
+    k_step = int(round(step / (2 * dt)))
+    idx = np.arange(0, nav.t.size, k_step)
+    t = nav.t[idx] - nav.t[0]
+    err = np.stack([position_error_m(nav.pos[i, idx], truth.pos[n0 + 2 * idx])[:, :2] for i in range(len(seeds))])
+    h = float(p0[2])
+    sig, sig_d = [], []
+    for r in res:
+        for cross, out in ((True, sig), (False, sig_d)):
+            tp, P = predicted_navigation_covariance(r, spec, float(t[-1]), step, lat, h, cross_terms=cross)
+            out.append(_position_sigma_m(P, lat, h)[: t.size])
+    C_true0 = dcm_from_quat(truth.q_bn[n0])
+    a_err = np.array([al.attitude_error(r.C_bn, C_true0) for r in res])
+    a_sig = np.array([r.sigma for r in res])
+    # (b) INS/GNSS from the same hand-over
+    r_m, r_n = earth.radii(lat)
+    pos_sigma = (gnss_sigma_m / (r_m + h), gnss_sigma_m / ((r_n + h) * np.cos(lat)), gnss_sigma_m)
+    rx = GnssReceiver(rate_hz=gnss_rate, pos_sigma_m=(gnss_sigma_m,) * 3)
+    gnss_runs = min(check_int(gnss_runs, "gnss_runs", minimum=1), len(seeds))
+    n_gnss = int(round(check_positive(gnss_time, "gnss_time") / dt))
+    n_gnss -= n_gnss % 2
+    fixes = [rx.measure(truth, rng=np.random.default_rng(s + 7919)) for s in seeds[:gnss_runs]]
+    imus = [type("Inc", (), {"dtheta": th[i, :n_gnss], "dv": dv[i, :n_gnss], "dt": dt})() for i in range(gnss_runs)]
+    cfg = IntegrationConfig(measure="pos", arw=to_si(spec["arw_deg_sqrt_h"], "deg/sqrt(h)"),
+                            vrw=to_si(spec["vrw_ug_sqrt_hz"], "ug/sqrt(Hz)"), pos_noise=(gnss_sigma_m,) * 3,
+                            vertical="fixed", gyro_sigma=to_si(spec["gyro_bias_deg_h"], "deg/h"),
+                            accel_sigma=to_si(spec["accel_bias_ug"], "ug"), vel_sigma=0.05, pos_sigma=gnss_sigma_m)
+    P0 = np.stack([r.nav_covariance(pos_sigma) for r in res])
+    dvu = STATE.index("dv_U")
+    P0[:, dvu, :], P0[:, :, dvu] = 0.0, 0.0
+    P0[:, dvu, dvu] = 1e-6                       # the vertical channel is held: its velocity error is not used
+    runs = {}
+    for key, p_init in (("alignment", P0), ("default", None)):
+        runs[key] = loosely_coupled_batch(imus, fixes, q0[:gnss_runs], v0[:gnss_runs], p0, cfg, t0=res[0].t_end,
+                                          P0=None if p_init is None else p_init[:gnss_runs])
+    out = {}
+    for key, rr in runs.items():
+        t_fix = rr[0].t_fix
+        kk = np.round((t_fix - res[0].t_end) / (2 * dt)).astype(int)
+        pe, ae, asg = [], [], []
+        for i, r in enumerate(rr):
+            pe.append(position_error_m(r.nav.pos[kk], truth.pos[n0 + 2 * kk])[:, :2])
+            C_true = dcm_from_quat(truth.q_bn[n0 + 2 * kk])
+            ae.append(al.attitude_error(dcm_from_quat(r.nav.q_bn[kk]), C_true))
+            asg.append(r.std[:, STATE.phi])
+        out[key] = (t_fix - res[0].t_end, np.array(pe), np.array(ae), np.array(asg))
+    return HandOverStudy(seeds, t, err, np.array(sig), np.array(sig_d), a_err, a_sig, out["alignment"][0],
+                         out["alignment"][1], out["alignment"][2], out["alignment"][3], out["default"][2],
+                         out["default"][3])

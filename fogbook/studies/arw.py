@@ -20,10 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .._random import check_seeds
 from .._random import rng as as_rng
 from ..arw import QUANTITIES, StaticErrorSigma, required_arw, static_error_sigma
 from ..sim import AccelSpec, FogDesign, FogSpec, Imu, static
-from ..strapdown import nav_errors, navigate
+from ..strapdown import NavErrors, nav_errors, navigate
 from ..units import DEG_PER_SQRT_H, from_si
 from ..validate import check_choice, check_int, check_nonnegative, check_positive
 
@@ -45,7 +46,9 @@ class StaticMonteCarlo:
     """Sample 1 sigma errors of ``n_runs`` static nonlinear strapdown runs (RMS about zero, n_runs dof).
 
     t : nav node times (s); errors : StaticErrorSigma-shaped sample sigmas (model="monte-carlo");
-    n_runs : number of runs; arw : N (rad/sqrt(s)); latitude (rad); fs : IMU rate (Hz).
+    n_runs : number of runs; arw : N (rad/sqrt(s)); latitude (rad); fs : IMU rate (Hz);
+    runs : the per-run errors (:class:`fogbook.strapdown.NavErrors`, leading run axis);
+    seeds : the seed of each run when they were given (``seeds=``), else None.
     """
 
     t: np.ndarray
@@ -54,14 +57,42 @@ class StaticMonteCarlo:
     arw: float
     latitude: float
     fs: float
+    runs: NavErrors | None = None
+    seeds: tuple | None = None
+
+    def normalised_squared_errors(self, closed_form: StaticErrorSigma, quantity: str) -> np.ndarray:
+        """Per-run squared error over the closed-form variance, (n_runs, m+1), at the nav nodes (NaN at t = 0).
+
+        ``tilt``, ``velocity`` and ``position`` pool the two level axes (east^2 + north^2 over
+        sigma_E^2 + sigma_N^2), ``heading`` is the up axis; the mean over runs estimates the variance
+        ratio (sigma_MC / sigma)^2, and n_runs times it is chi2 with 2 n_runs (heading: n_runs) dof.
+        ``closed_form`` must be evaluated at :attr:`t` (e.g. ``static_error_sigma(mc.arw, mc.t, lat)``).
+        """
+        check_choice(quantity, "quantity", QUANTITIES)
+        if self.runs is None:
+            raise ValueError("this Monte Carlo kept no per-run errors")
+        if not isinstance(closed_form, StaticErrorSigma) or closed_form.t.shape != self.t.shape:
+            raise ValueError(f"closed_form must be a StaticErrorSigma at the Monte Carlo times ({self.t.size} nodes)")
+        e, c = self.runs, closed_form
+        sq, var = {
+            "tilt": (e.att[..., 0] ** 2 + e.att[..., 1] ** 2, c.tilt_east**2 + c.tilt_north**2),
+            "heading": (e.att[..., 2] ** 2, c.heading**2),
+            "velocity": (e.vel[..., 0] ** 2 + e.vel[..., 1] ** 2, c.velocity_east**2 + c.velocity_north**2),
+            "position": (e.pos_m[..., 0] ** 2 + e.pos_m[..., 1] ** 2, c.position_east**2 + c.position_north**2),
+        }[quantity]
+        var = np.asarray(var, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out = sq / var
+        out[:, var == 0] = np.nan
+        return out
 
     def summary(self) -> str:
         """The sample sigmas at the last node and the run count."""
         return f"{self.n_runs} runs at {self.fs:g} Hz; " + self.errors.summary()
 
 
-def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, n_runs: int, rng=None, *,
-                       fs: float = 10.0, n_samples: int = 2, euler=(0.0, 0.0, 0.0)) -> StaticMonteCarlo:
+def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, n_runs: int | None = None, rng=None,
+                       *, fs: float = 10.0, n_samples: int = 2, euler=(0.0, 0.0, 0.0), seeds=None) -> StaticMonteCarlo:
     """Monte Carlo of a static INS whose gyros have ARW only (Book §2.5.1 "simulation method").
 
     Parameters
@@ -72,6 +103,9 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
     n_runs : number of runs (all navigated in one batch call).
     fs : IMU rate (Hz); n_samples : IMU samples per navigation cycle.
     euler : body attitude [pitch, roll, yaw] (rad) of the static IMU.
+    seeds : optional, one seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws its gyro
+        noise from ``seeds[k]`` alone, so its errors can enter an ensemble; ``rng`` is then not used and
+        ``n_runs`` may be omitted (when given it must equal ``len(seeds)``).
 
     The truth is :func:`fogbook.sim.static`; every run draws its own gyro noise through
     :meth:`fogbook.sim.Imu.measure` (accelerometers perfect); all start from the true state and
@@ -80,11 +114,18 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
     n_runs sigma_hat^2 / sigma^2 ~ chi2(n_runs).
     """
     check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h")
-    n_runs = check_int(n_runs, "n_runs", minimum=2)
-    gen = as_rng(rng)
+    if seeds is not None:
+        seeds = check_seeds(seeds, "seeds", None if n_runs is None else check_int(n_runs, "n_runs", minimum=2))
+        n_runs = len(seeds)
+        gens = [as_rng(s) for s in seeds]
+    else:
+        if n_runs is None:
+            raise ValueError("monte_carlo_static needs n_runs or seeds")
+        n_runs = check_int(n_runs, "n_runs", minimum=2)
+        gens = [as_rng(rng)] * n_runs
     truth = static(duration, fs, latitude, euler=euler)
     imu = Imu(gyro=FogSpec(arw_deg_sqrt_h=arw_deg_sqrt_h), accel=AccelSpec())
-    data = [imu.measure(truth, rng=gen) for _ in range(n_runs)]
+    data = [imu.measure(truth, rng=g) for g in gens]
     n_keep = (truth.n // n_samples) * n_samples
     dth = np.stack([d.dtheta[:n_keep] for d in data])
     dv = np.stack([d.dv[:n_keep] for d in data])
@@ -102,7 +143,8 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
         velocity_east=rms(err.vel[..., 0]), velocity_north=rms(err.vel[..., 1]),
         position_east=rms(err.pos_m[..., 0]), position_north=rms(err.pos_m[..., 1]),
         arw=arw, latitude=lat, model="monte-carlo")
-    return StaticMonteCarlo(t=err.t, errors=errors, n_runs=n_runs, arw=arw, latitude=lat, fs=float(fs))
+    return StaticMonteCarlo(t=err.t, errors=errors, n_runs=n_runs, arw=arw, latitude=lat, fs=float(fs), runs=err,
+                            seeds=seeds)
 
 
 def angle_walks(arw_deg_sqrt_h: float, duration: float, fs: float, n_walks: int, rng=None) -> tuple:

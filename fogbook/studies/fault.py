@@ -37,11 +37,13 @@ from ..fault import (
     reject_outliers,
     roc_curve,
 )
-from ..filters import CDKF, run_linear
-from ..integration import IntegrationConfig, loosely_coupled
+from ..filters import CDKF, run_linear, run_strong_tracking
+from ..alignment import attitude_error
+from ..integration import IntegrationConfig, OpenLoopRun, loosely_coupled, loosely_coupled_batch, open_loop_batch
 from ..sim import AccelSpec, FogSpec, GnssFault, GnssReceiver, Imu, Segment, StressSpec, driven, simulate_stress_test
+from ..rotation import dcm_from_quat, dcm_from_rotvec, quat_from_dcm, quat_rotate
 from ..strapdown import navigate
-from ..units import DEG, to_si
+from ..units import DEG, from_si, to_si
 from ..validate import as_array, check_choice, check_int, check_positive
 
 __all__ = [
@@ -55,10 +57,18 @@ __all__ = [
     "detection_scenario",
     "DetectionStudy",
     "detection_study",
+    "InsFixes",
+    "ins_at_fixes",
+    "nonlinear_scenario",
+    "ConsistencyStudy",
+    "consistency_study",
     "BridgeDemo",
     "bridge_demo",
+    "bridge_demos",
     "TrendPrediction",
     "trend_prediction_study",
+    "StepTracking",
+    "step_tracking_study",
 ]
 
 LAT = 34.246 * DEG             #: latitude of the scenarios (that of the shipped PSINS record)
@@ -224,7 +234,10 @@ class DetectionScenario:
     """Shared parts of a detection study: the drive, its IMU and the free-inertial solutions.
 
     truth : MotionTruth; imu_runs : list of ImuData (one per seed); ins_pos : (R, m+1, 3) INS
-    positions at the navigation nodes; nav_t : (m+1,) node times; receiver : fault-free receiver.
+    positions at the navigation nodes; nav_t : (m+1,) node times; receiver : fault-free receiver;
+    ins : the INS at the receiver's fix epochs with its true error (:class:`InsFixes`, for the open-loop
+    filters of §6.4.1); config : the error-state filter tuning that matches the simulated IMU and the INS's
+    initial errors (:class:`fogbook.integration.IntegrationConfig`).
     """
 
     truth: object
@@ -232,6 +245,8 @@ class DetectionScenario:
     nav_t: np.ndarray
     receiver: GnssReceiver
     seeds: np.ndarray
+    ins: "InsFixes | None" = None
+    config: IntegrationConfig | None = None
 
 
 def _drive(duration_s: float, fs: float):
@@ -243,20 +258,45 @@ def _imu() -> Imu:
     return Imu(gyro=FogSpec(arw_deg_sqrt_h=0.005, bias_deg_h=0.05), accel=AccelSpec(bias_ug=100, vrw_ug_sqrt_hz=20))
 
 
-def detection_scenario(n_seeds: int = 20, duration_s: float = 180.0, fs: float = 20.0, rng=0) -> DetectionScenario:
-    """Drive (accelerate, then cruise at 10 m/s), IMU realisations and free-inertial positions for ``n_seeds`` runs."""
-    n_seeds = check_int(n_seeds, "n_seeds", minimum=2)
+def detection_scenario(n_seeds: int = 20, duration_s: float = 180.0, fs: float = 20.0, rng=0,
+                       seeds=None) -> DetectionScenario:
+    """Drive (accelerate, then cruise at 10 m/s), IMU realisations and free-inertial positions for ``n_seeds`` runs.
+
+    ``seeds``: the IMU seed of each run (e.g. :func:`fogbook.book.claims.seed_set`); when given it sets the
+    number of runs and ``n_seeds`` and ``rng`` are not used. By default the seeds are drawn from ``rng``.
+    """
     duration_s = check_positive(duration_s, "duration_s")
-    gen = as_rng(rng)
+    if seeds is None:
+        n_seeds = check_int(n_seeds, "n_seeds", minimum=2)
+        seeds = as_rng(rng).integers(0, 2**31, size=n_seeds)
+    else:
+        seeds = _check_seeds(seeds, "seeds")
     truth = _drive(duration_s, fs)
     imu = _imu()
-    seeds = gen.integers(0, 2**31, size=n_seeds)
     runs = [imu.measure(truth, rng=int(s)) for s in seeds]
     dth = np.stack([r.dtheta for r in runs])
     dv = np.stack([r.dv for r in runs])
     nav = navigate(dth, dv, truth.dt, att0=truth.q_bn[0], vel0=truth.vel_n[0], pos0=truth.pos[0], n_samples=2,
                    vertical="fixed")
-    return DetectionScenario(truth=truth, ins_pos=nav.pos, nav_t=nav.t, receiver=GnssReceiver(), seeds=seeds)
+    rcv = GnssReceiver()
+    r = seeds.size                                 # the IMU of _imu(): the same constant biases on every axis and run
+    ins = ins_at_fixes(truth, nav, dv, _fix_times(rcv, truth, nav.t), np.full((r, 3), to_si(0.05, "deg/h")),
+                       np.full((r, 3), to_si(100.0, "ug")))
+    cfg = _filter_config(rcv, att_sigma=(1e-4, 1e-4, 1e-3), vel_sigma=0.05, pos_sigma=1.0,
+                         gyro_sigma=to_si(0.05, "deg/h"), accel_sigma=to_si(100.0, "ug"))
+    return DetectionScenario(truth=truth, ins_pos=nav.pos, nav_t=nav.t, receiver=rcv, seeds=seeds, ins=ins, config=cfg)
+
+
+def _check_seeds(seeds, name: str, n: int | None = None) -> np.ndarray:
+    """Distinct whole seeds >= 0, two or more (exactly ``n`` when given)."""
+    arr = np.asarray(seeds)
+    if arr.ndim != 1 or arr.size < 2 or not np.issubdtype(arr.dtype, np.integer) or np.any(arr < 0):
+        raise ValueError(f"{name} must be a 1-D sequence of two or more whole seeds >= 0, got {seeds!r}")
+    if np.unique(arr).size != arr.size:
+        raise ValueError(f"{name} must be distinct")
+    if n is not None and arr.size != n:
+        raise ValueError(f"{name} needs one seed per run: {n} runs, {arr.size} seeds")
+    return arr.astype(np.int64)
 
 
 def _detection_filter(dt: float, sigma: np.ndarray, jerk: float):
@@ -331,13 +371,22 @@ def _threshold_at(stat, onset, start, target_fa) -> float:
 
 def detection_study(scenario: DetectionScenario, kind: str = "step", size: float = 5.0, onset_s: float = 120.0,
                     rng=1, grey_window: int = 6, hybrid_window: int = 3, horizon: int = 30,
-                    target_fa: float = 0.01, start: int = 15) -> DetectionStudy:
+                    target_fa: float = 0.01, start: int = 15, gnss_seeds=None, filters=(),
+                    rho: float = 0.95, beta: float = 1.0) -> DetectionStudy:
     """Detection delay, false alarms, missed detections and ROC of three detectors (Book §6.6).
 
     Detectors: ``"chi2"`` the per-fix chi-square test of the filter NIS (baseline), ``"grey"`` the
     grey GNSS residual, ``"hybrid"`` their windowed sum. GNSS faults (``kind``/``size``, see
-    :func:`make_fault`) start at ``onset_s``; fixes at 1 Hz; one GNSS seed per run from ``rng``.
-    False alarms are counted over the fault-free fixes after ``start``.
+    :func:`make_fault`) start at ``onset_s``; fixes at 1 Hz; one GNSS seed per run from ``rng``, or
+    ``gnss_seeds`` (one per run of the scenario, e.g. from :func:`fogbook.book.claims.seed_set`; keep them
+    apart from the scenario's IMU seeds). False alarms are counted over the fault-free fixes after ``start``.
+
+    ``filters`` (§6.4.1): any of ``"cdkf"``, ``"st-cdkf"`` (and ``"kf"``) add detectors from the open-loop
+    15-state filters of :func:`fogbook.integration.open_loop_batch` on the nonlinear INS error model (the
+    scenario's ``ins`` and ``config``): ``name`` is that filter's innovation test (the NIS with the
+    innovation covariance before this fix's fading, ``nis_unfaded``: the strong tracking would otherwise
+    inflate S with the very innovation it tests) and ``"hybrid " + name`` its windowed sum with the grey
+    statistic. ``rho``, ``beta``: the strong tracking's factors.
     """
     if not isinstance(scenario, DetectionScenario):
         raise TypeError(f"scenario must be a DetectionScenario, got {type(scenario).__name__}")
@@ -346,7 +395,8 @@ def detection_study(scenario: DetectionScenario, kind: str = "step", size: float
     rcv = GnssReceiver(faults=faults)
     truth = scenario.truth
     R_ = scenario.ins_pos.shape[0]
-    gseeds = gen.integers(0, 2**31, size=R_)
+    gseeds = (gen.integers(0, 2**31, size=R_) if gnss_seeds is None
+              else _check_seeds(gnss_seeds, "gnss_seeds", R_))
     datas = [rcv.measure(truth, rng=int(s)) for s in gseeds]
     t_fix = datas[0].t
     keep = (t_fix > 0) & (t_fix <= scenario.nav_t[-1])
@@ -360,6 +410,15 @@ def detection_study(scenario: DetectionScenario, kind: str = "step", size: float
     grey = grey_gnss_check(gnss_enu, sigma, window=grey_window).stat
     stats = {"chi2": nis, "grey": np.nan_to_num(grey, nan=0.0),
              "hybrid": hybrid_statistic(nis, grey, window=hybrid_window)}
+    for name in filters:
+        if scenario.ins is None or scenario.config is None:
+            raise ValueError("filters= needs a scenario with its INS at the fixes (detection_scenario builds it)")
+        if scenario.ins.t.shape != t_fix.shape or not np.allclose(scenario.ins.t, t_fix):
+            raise ValueError("the scenario's INS fix epochs differ from the receiver's")
+        run = open_loop_batch(ins_enu - gnss_enu, scenario.ins.pos, scenario.ins.vel, scenario.ins.f_n,
+                              scenario.ins.C_bn, scenario.ins.dt, scenario.config, method=name, rho=rho, beta=beta)
+        stats[name] = run.nis_unfaded
+        stats["hybrid " + name] = hybrid_statistic(run.nis_unfaded, grey, window=hybrid_window)
     onset = int(np.searchsorted(t_fix, onset_s - 1e-9))
     if onset + horizon > t_fix.size:
         raise ValueError(f"onset_s + horizon fixes ({onset_s} s + {horizon}) exceed the run")
@@ -372,6 +431,191 @@ def detection_study(scenario: DetectionScenario, kind: str = "step", size: float
         at_fa[name] = detection_statistics(s, onset, _threshold_at(s, onset, start, target_fa), horizon, start)
     return DetectionStudy(kind=kind, size=float(size), onset_s=float(onset_s), t_fix=t_fix, stats=stats, roc=roc,
                           at_fa=at_fa, onset=onset, horizon=horizon)
+
+
+# ----------------------------------------------------------------------------
+# §6.4.1 the nonlinear SINS/GNSS model: the INS at the fixes, large initial errors, filter consistency
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class InsFixes:
+    """R free-running INS solutions at the GNSS fix epochs, what the open-loop filters need, and their truth.
+
+    t, dt : (K,) fix epochs and the intervals ending there (s); pos, vel : (R, K, 3) INS position [lat, lon, h]
+    and velocity; f_n : (R, K, 3) mean specific force in ENU over each interval (the IMU's velocity increments
+    turned by the mid-interval attitude); C_bn : (R, K, 3, 3) mid-interval attitude; err : (R, K, 15) the true INS
+    error in the :data:`fogbook.ins_errors.STATE` order (INS minus truth; eps, nabla the simulated biases).
+    """
+
+    t: np.ndarray
+    dt: np.ndarray
+    pos: np.ndarray
+    vel: np.ndarray
+    f_n: np.ndarray
+    C_bn: np.ndarray
+    err: np.ndarray
+
+
+def _fix_times(receiver: GnssReceiver, truth, nav_t) -> np.ndarray:
+    """The receiver's fix epochs inside the navigation (as detection_study keeps them)."""
+    t = receiver.measure(truth, rng=0).t
+    return t[(t > 0) & (t <= nav_t[-1] + 1e-9)]
+
+
+def ins_at_fixes(truth, nav, dv, t_fix, gyro_bias, accel_bias) -> InsFixes:
+    """The :class:`InsFixes` of a batch navigation ``nav`` (NavResult with a leading run axis) of the IMU
+    velocity increments ``dv`` (R, N, 3) along ``truth`` (MotionTruth), at the epochs ``t_fix`` (on
+    navigation nodes); ``gyro_bias`` (R, 3) rad/s and ``accel_bias`` (R, 3) m/s^2 the simulated constant
+    sensor biases (the true eps and nabla)."""
+    t_fix = as_array(t_fix, "t_fix", ndim=1)
+    n = nav.n_samples
+    T = n * truth.dt
+    node = np.rint(t_fix / T).astype(int)
+    if np.any(np.abs(node * T - t_fix) > 1e-6) or np.any(node < 1) or np.any(node >= nav.t.size):
+        raise ValueError("t_fix must fall on navigation nodes after the start")
+    prev = np.concatenate([[0], node[:-1]])
+    q_mid = nav.q_bn[:, (prev + node) // 2]
+    cs = np.concatenate([np.zeros((dv.shape[0], 1, 3)), np.cumsum(dv, axis=1)], axis=1)
+    dV_b = cs[:, node * n] - cs[:, prev * n]
+    dts = (node - prev) * T
+    f_n = quat_rotate(q_mid, dV_b) / dts[None, :, None]
+    i_true = np.rint(t_fix / truth.dt).astype(int)
+    C_ins = dcm_from_quat(nav.q_bn[:, node])
+    err = np.zeros(C_ins.shape[:2] + (15,))
+    err[..., 0:3] = attitude_error(C_ins, dcm_from_quat(truth.q_bn[i_true])[None])
+    err[..., 3:6] = nav.vel_n[:, node] - truth.vel_n[i_true][None]
+    err[..., 6:9] = nav.pos[:, node] - truth.pos[i_true][None]
+    err[..., 9:12] = np.asarray(gyro_bias, float)[:, None, :]
+    err[..., 12:15] = np.asarray(accel_bias, float)[:, None, :]
+    return InsFixes(t=t_fix, dt=dts, pos=nav.pos[:, node], vel=nav.vel_n[:, node], f_n=f_n,
+                    C_bn=dcm_from_quat(q_mid), err=err)
+
+
+_ARW_DEG_SQRT_H, _VRW_UG_SQRT_HZ = 0.005, 20.0       # the scenarios' IMU noise (as _imu())
+
+
+def _filter_config(receiver: GnssReceiver, *, att_sigma, vel_sigma, pos_sigma, gyro_sigma, accel_sigma):
+    return IntegrationConfig(measure="pos", arw=to_si(_ARW_DEG_SQRT_H, "deg/sqrt(h)"),
+                             vrw=to_si(_VRW_UG_SQRT_HZ, "ug/sqrt(Hz)"), att_sigma=tuple(att_sigma),
+                             vel_sigma=vel_sigma, pos_sigma=pos_sigma, gyro_sigma=gyro_sigma, accel_sigma=accel_sigma,
+                             pos_noise=tuple(receiver.pos_sigma_m), vertical="fixed")
+
+
+_DRIVES = ("straight", "turns")
+
+
+def _drive_turns(duration_s: float, fs: float):
+    """Accelerate to 10 m/s, then turn left and right by 90 deg (15 s each) between cruises."""
+    lead = min(20.0, duration_s / 6)
+    rest = duration_s - lead - 30.0
+    if rest <= 0:
+        raise ValueError(f"duration_s = {duration_s:g} s is too short for the turning drive (at least 60 s)")
+    c = rest / 3
+    return driven([Segment.accelerate(lead, 10.0), Segment.cruise(c), Segment.turn(15.0, math.pi / 2),
+                   Segment.cruise(c), Segment.turn(15.0, -math.pi / 2), Segment.cruise(c)], fs, LAT, speed0=0.0)
+
+
+def nonlinear_scenario(seeds, *, duration_s: float = 180.0, fs: float = 20.0, heading_sigma_deg: float = 10.0,
+                       level_sigma_deg: float = 0.02, vel_sigma: float = 0.1, pos_sigma_m: float = 2.0,
+                       gyro_bias_deg_h: float = 0.05, accel_bias_ug: float = 100.0,
+                       drive: str = "turns") -> DetectionScenario:
+    """R free-running INS whose initial errors and sensor biases are drawn from a stated prior (Book §6.4.1).
+
+    Run k (seed ``seeds[k]``): the drive (``"turns"``: accelerate, then 90-deg turns left and right;
+    ``"straight"``: as :func:`detection_scenario`); an IMU (ARW 0.005 deg/sqrt(h), VRW 20 ug/sqrt(Hz)) whose
+    constant biases are drawn per axis, N(0, ``gyro_bias_deg_h``^2) and N(0, ``accel_bias_ug``^2); an INS started
+    with an attitude error phi0 ~ N(0, diag(level^2, level^2, heading^2)) (C = exp(-[phi0 x]) C_true), horizontal
+    velocity and position errors ~ N(0, ``vel_sigma``^2) and N(0, ``pos_sigma_m``^2), vertical channel fixed. The
+    errors come from the seed's own generator (``default_rng((seed, 641))``), the IMU noise from ``rng=seed``.
+    ``config`` is the filter tuning with exactly that prior, so a consistent filter has NEES ~ chi-square.
+    """
+    seeds = _check_seeds(seeds, "seeds")
+    drive = check_choice(drive, "drive", _DRIVES)
+    duration_s = check_positive(duration_s, "duration_s")
+    truth = _drive_turns(duration_s, fs) if drive == "turns" else _drive(duration_s, fs)
+    r = seeds.size
+    sl, sh = to_si(check_positive(level_sigma_deg, "level_sigma_deg"), "deg"), \
+        to_si(check_positive(heading_sigma_deg, "heading_sigma_deg"), "deg")
+    sg, sa = to_si(check_positive(gyro_bias_deg_h, "gyro_bias_deg_h"), "deg/h"), \
+        to_si(check_positive(accel_bias_ug, "accel_bias_ug"), "ug")
+    vel_sigma, pos_sigma_m = check_positive(vel_sigma, "vel_sigma"), check_positive(pos_sigma_m, "pos_sigma_m")
+    phi0, dv0, dp0, gb, ab = (np.zeros((r, 3)) for _ in range(5))
+    runs = []
+    for i, sd in enumerate(seeds):
+        g = np.random.default_rng((int(sd), 641))
+        phi0[i] = g.normal(size=3) * [sl, sl, sh]
+        dv0[i, :2] = g.normal(size=2) * vel_sigma
+        dp0[i, :2] = g.normal(size=2) * pos_sigma_m
+        gb[i], ab[i] = g.normal(size=3) * sg, g.normal(size=3) * sa
+        imu = Imu(gyro=[FogSpec(arw_deg_sqrt_h=_ARW_DEG_SQRT_H, bias_deg_h=float(from_si(b, "deg/h"))) for b in gb[i]],
+                  accel=[AccelSpec(bias_ug=float(from_si(b, "ug")), vrw_ug_sqrt_hz=_VRW_UG_SQRT_HZ) for b in ab[i]])
+        runs.append(imu.measure(truth, rng=int(sd)))
+    dth = np.stack([d.dtheta for d in runs])
+    dv = np.stack([d.dv for d in runs])
+    C0 = dcm_from_rotvec(-phi0) @ dcm_from_quat(truth.q_bn[0])[None]
+    p_true = truth.pos[0]
+    r_m, r_n = earth.radii(p_true[0])
+    pos0 = p_true[None] + np.column_stack([dp0[:, 1] / (r_m + p_true[2]),
+                                           dp0[:, 0] / ((r_n + p_true[2]) * math.cos(p_true[0])), np.zeros(r)])
+    nav = navigate(dth, dv, truth.dt, att0=quat_from_dcm(C0), vel0=truth.vel_n[0][None] + dv0, pos0=pos0,
+                   n_samples=2, vertical="fixed")
+    rcv = GnssReceiver()
+    ins = ins_at_fixes(truth, nav, dv, _fix_times(rcv, truth, nav.t), gb, ab)
+    cfg = _filter_config(rcv, att_sigma=(sl, sl, sh), vel_sigma=vel_sigma, pos_sigma=pos_sigma_m, gyro_sigma=sg,
+                         accel_sigma=sa)
+    return DetectionScenario(truth=truth, ins_pos=nav.pos, nav_t=nav.t, receiver=rcv, seeds=seeds, ins=ins, config=cfg)
+
+
+@dataclass(frozen=True)
+class ConsistencyStudy:
+    """Open-loop filters on R fault-free runs of a scenario (Book §6.4.1, §6.5.3).
+
+    t : (K,) fix epochs; runs : dict method -> OpenLoopRun (with covariances); err : (R, K, 15) the true INS
+    error; seeds; states : the NEES states (attitude, horizontal velocity and position: 7 dof).
+    """
+
+    t: np.ndarray
+    runs: dict
+    err: np.ndarray
+    seeds: np.ndarray
+    states: tuple = (0, 1, 2, 3, 4, 6, 7)
+
+    def nees(self, method: str) -> np.ndarray:
+        """(R, K) NEES of ``method`` over :attr:`states`."""
+        return self.runs[method].nees(self.err, self.states)
+
+    def mean_nees(self, method: str, start: int = 0) -> np.ndarray:
+        """(R,) per-run mean NEES over the fixes from ``start`` on (chi-square mean: len(states))."""
+        return self.nees(method)[:, start:].mean(axis=1)
+
+    def heading_error(self, method: str) -> np.ndarray:
+        """(R, K) heading error of the estimate, x_phiU - true phi_U (rad)."""
+        return self.runs[method].x[..., 2] - self.err[..., 2]
+
+    def summary(self) -> str:
+        dof = len(self.states)
+        return "\n".join(f"{m:<8s} mean NEES {self.mean_nees(m).mean():8.2f} (chi-square {dof}); final |heading error| "
+                         f"RMS {math.degrees(float(np.sqrt(np.mean(self.heading_error(m)[:, -1] ** 2)))):.3f} deg"
+                         for m in self.runs)
+
+
+def consistency_study(scenario: DetectionScenario, gnss_seeds, methods=("kf", "cdkf", "st-cdkf"), *,
+                      rho: float = 0.95, beta: float = 1.0) -> ConsistencyStudy:
+    """Run the open-loop filters of :func:`fogbook.integration.open_loop_batch` (linear KF on the linear model;
+    CDKF and strong-tracking CDKF on the nonlinear one) on fault-free GNSS fixes (one seed per run from
+    ``gnss_seeds``, kept apart from the scenario's IMU seeds) and keep what a consistency test needs."""
+    if not isinstance(scenario, DetectionScenario) or scenario.ins is None or scenario.config is None:
+        raise TypeError("scenario must be a DetectionScenario with its INS at the fixes (nonlinear_scenario)")
+    r = scenario.seeds.size
+    gseeds = _check_seeds(gnss_seeds, "gnss_seeds", r)
+    ref = scenario.truth.pos[0]
+    ins = scenario.ins
+    datas = [scenario.receiver.measure(scenario.truth, rng=int(s)) for s in gseeds]
+    keep = np.isin(np.round(datas[0].t, 9), np.round(ins.t, 9))
+    gnss_enu = np.stack([enu_from_geodetic(d.pos[keep], ref) for d in datas])
+    z = enu_from_geodetic(ins.pos, ref) - gnss_enu
+    runs = {m: open_loop_batch(z, ins.pos, ins.vel, ins.f_n, ins.C_bn, ins.dt, scenario.config, method=m, rho=rho,
+                               beta=beta, keep_cov=True) for m in methods}
+    return ConsistencyStudy(t=ins.t, runs=runs, err=ins.err, seeds=scenario.seeds)
 
 
 # ----------------------------------------------------------------------------
@@ -411,11 +655,8 @@ class BridgeDemo:
                 f"{self.max_error('excluded'):.2f} m; {self.check.summary()}")
 
 
-def bridge_demo(kind: str = "step", size: float = 15.0, fault_window=(100.0, 120.0), duration_s: float = 180.0,
-                threshold: float = 16.27, window: int = 10, max_bridge: int = 25, rng=3) -> BridgeDemo:
-    """One INS/GNSS drive with a GNSS fault, integrated three ways (Book §6.4): with the raw fixes,
-    with the grey-checked fixes bridged by the grey forecast, and with the rejected fixes excluded
-    (the INS coasts). ``threshold`` 16.27 is the 99.9 % point of chi-square(3)."""
+def _bridge_inputs(kind, size, fault_window, duration_s, threshold, window, max_bridge, rng):
+    """Truth, IMU record, the raw / grey-bridged / rejected-left-out fixes and the grey check of one bridge run."""
     gen = as_rng(rng)
     truth = _drive(duration_s, 20.0)
     imu = _imu().measure(truth, rng=gen)
@@ -433,18 +674,51 @@ def bridge_demo(kind: str = "step", size: float = 15.0, fault_window=(100.0, 120
     bridged = dataclasses.replace(data, pos=pos_b)
     replaced = np.any(be != enu, axis=1)
     excluded = dataclasses.replace(data, pos=np.where(replaced[:, None], np.nan, data.pos), valid=data.valid & ~replaced)
-    cfg = IntegrationConfig(measure="pos", arw=to_si(0.005, "deg/sqrt(h)"), vrw=to_si(20, "ug/sqrt(Hz)"),
-                            gyro_sigma=to_si(0.1, "deg/h"), accel_sigma=to_si(200, "ug"), pos_sigma=3.0,
-                            vel_sigma=0.05, vertical="fixed")
+    return truth, imu, (data, bridged, excluded), chk
+
+
+_BRIDGE_CONFIG = dict(measure="pos", arw=to_si(0.005, "deg/sqrt(h)"), vrw=to_si(20, "ug/sqrt(Hz)"),
+                      gyro_sigma=to_si(0.1, "deg/h"), accel_sigma=to_si(200, "ug"), pos_sigma=3.0, vel_sigma=0.05,
+                      vertical="fixed")
+
+
+def _bridge_result(truth, results, chk, fault_window, data) -> BridgeDemo:
     out = []
-    for g in (data, bridged, excluded):
-        res = loosely_coupled(imu, g, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg)
+    for res in results:
         e = res.errors(truth).pos_m
         out.append((res.nav.t, np.hypot(e[:, 0], e[:, 1])))
     gerr = np.hypot(data.pos_error[:, 0], data.pos_error[:, 1])
+    a, b = fault_window
     return BridgeDemo(t=out[0][0], err_raw=out[0][1], err_bridged=out[1][1], err_excluded=out[2][1], check=chk,
-                      t_fix=data.t,
-                      fault_window=(float(a), float(b)), gnss_err=gerr)
+                      t_fix=data.t, fault_window=(float(a), float(b)), gnss_err=gerr)
+
+
+def bridge_demo(kind: str = "step", size: float = 15.0, fault_window=(100.0, 120.0), duration_s: float = 180.0,
+                threshold: float = 16.27, window: int = 10, max_bridge: int = 25, rng=3) -> BridgeDemo:
+    """One INS/GNSS drive with a GNSS fault, integrated three ways (Book §6.4): with the raw fixes,
+    with the grey-checked fixes bridged by the grey forecast, and with the rejected fixes excluded
+    (the INS coasts). ``threshold`` 16.27 is the 99.9 % point of chi-square(3)."""
+    truth, imu, fixes, chk = _bridge_inputs(kind, size, fault_window, duration_s, threshold, window, max_bridge, rng)
+    cfg = IntegrationConfig(**_BRIDGE_CONFIG)
+    results = [loosely_coupled(imu, g, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg) for g in fixes]
+    return _bridge_result(truth, results, chk, fault_window, fixes[0])
+
+
+def bridge_demos(seeds, kind: str = "step", size: float = 15.0, fault_window=(100.0, 120.0),
+                 duration_s: float = 180.0, threshold: float = 16.27, window: int = 10,
+                 max_bridge: int = 25) -> list:
+    """:func:`bridge_demo` for each of ``seeds`` (``rng=seed``: the same records), all 3 x len(seeds)
+    integrations in one :func:`fogbook.integration.loosely_coupled_batch` call (equal to the one-run
+    filter up to the strapdown block iteration's stop tolerance)."""
+    seeds = _check_seeds(seeds, "seeds")
+    runs = [_bridge_inputs(kind, size, fault_window, duration_s, threshold, window, max_bridge, int(sd))
+            for sd in seeds]
+    truth = runs[0][0]
+    imus = [r[1] for r in runs for _ in range(3)]
+    gnss = [g for r in runs for g in r[2]]
+    res = loosely_coupled_batch(imus, gnss, truth.q_bn[0], truth.vel_n[0], truth.pos[0],
+                                IntegrationConfig(**_BRIDGE_CONFIG))
+    return [_bridge_result(truth, res[3 * i:3 * i + 3], r[3], fault_window, r[2][0]) for i, r in enumerate(runs)]
 
 
 # ----------------------------------------------------------------------------
@@ -457,7 +731,7 @@ class TrendPrediction:
     k : (m,) indices at which forecasts were made; forecasts : dict name -> (m,) forecast of
     x[k + steps]; rmse : dict name -> RMSE over all k; rmse_after : dict name -> RMSE over the
     forecasts made after ``change`` (the stress step), or NaN; lam : (n,) fading factors of the
-    strong-tracking CDKF.
+    strong-tracking CDKF; truth : (m,) the values forecast, x[k + steps].
     """
 
     k: np.ndarray
@@ -466,6 +740,16 @@ class TrendPrediction:
     rmse: dict
     rmse_after: dict
     lam: np.ndarray
+    truth: np.ndarray | None = None
+
+    def rmse_between(self, lo: int, hi: int) -> dict:
+        """RMSE of each predictor over the forecasts made at lo <= k < hi (e.g. the points after a stress step)."""
+        if self.truth is None:
+            raise ValueError("this TrendPrediction holds no truth (made by hand): rmse_between needs it")
+        sel = (self.k >= lo) & (self.k < hi)
+        if not sel.any():
+            raise ValueError(f"no forecasts were made at {lo} <= k < {hi} (k = {self.k[0]} .. {self.k[-1]})")
+        return {n: float(np.sqrt(np.mean((f[sel] - self.truth[sel]) ** 2))) for n, f in self.forecasts.items()}
 
     def summary(self) -> str:
         """One line per predictor."""
@@ -526,4 +810,56 @@ def trend_prediction_study(x, steps: int = 4, window: int = 8, change: int | Non
         sel = (ks >= change) & (ks < change + 4 * steps)
         after = {name: float(np.sqrt(np.mean((v[sel] - truth[sel]) ** 2))) if sel.any() else math.nan
                  for name, v in fc.items()}
-    return TrendPrediction(k=ks, steps=steps, forecasts=fc, rmse=rmse, rmse_after=after, lam=lam)
+    return TrendPrediction(k=ks, steps=steps, forecasts=fc, rmse=rmse, rmse_after=after, lam=lam, truth=truth)
+
+
+# ----------------------------------------------------------------------------
+# §6.5.2 strong tracking after an abrupt change
+# ----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class StepTracking:
+    """A Kalman filter and a strong tracking KF following a level that jumps (Book §6.5.2), one row per seed.
+
+    seeds : (R,); level : (n,) true level; z : (R, n) measurements (unit white noise); kf, stkf : (R, n)
+    estimates; lam : (R, n) fading factors of the STKF; onset : index of the jump.
+    """
+
+    seeds: np.ndarray
+    level: np.ndarray
+    z: np.ndarray
+    kf: np.ndarray
+    stkf: np.ndarray
+    lam: np.ndarray
+    onset: int
+
+    def rms_ratio(self, lo: int, hi: int) -> np.ndarray:
+        """(R,) RMS error of the STKF over steps lo <= k < hi divided by the KF's."""
+        if not 0 <= lo < hi <= self.level.size:
+            raise ValueError(f"need 0 <= lo < hi <= {self.level.size}, got lo={lo}, hi={hi}")
+        e_kf, e_st = self.kf[:, lo:hi] - self.level[lo:hi], self.stkf[:, lo:hi] - self.level[lo:hi]
+        return np.sqrt(np.mean(e_st**2, axis=1) / np.mean(e_kf**2, axis=1))
+
+    def settle(self, which: str = "kf", tol: float = 1.0) -> np.ndarray:
+        """(R,) steps after the onset until |error| < ``tol`` first (n - onset when never within the run)."""
+        est = {"kf": self.kf, "stkf": self.stkf}[check_choice(which, "which", ("kf", "stkf"))]
+        inside = np.abs(est[:, self.onset:] - self.level[self.onset:]) < check_positive(tol, "tol")
+        return np.where(inside.any(axis=1), np.argmax(inside, axis=1), inside.shape[1])
+
+
+def step_tracking_study(seeds, n: int = 200, onset: int = 100, step: float = 8.0, q: float = 1e-4,
+                        rho: float = 0.95, beta: float = 3.0) -> StepTracking:
+    """A level measured with unit white noise, modelled as a slow random walk (variance ``q`` per step),
+    jumps by ``step`` (in noise sigmas) at ``onset``; a KF and a strong tracking KF (``rho``, ``beta``)
+    follow it (Book §6.5.2). One run per seed (the noise of run i from ``seeds[i]``)."""
+    seeds = _check_seeds(seeds, "seeds")
+    n = check_int(n, "n", minimum=4)
+    onset = check_int(onset, "onset", minimum=1)
+    if onset >= n:
+        raise ValueError(f"onset must be < n = {n}, got {onset}")
+    F, H, Q, R = np.eye(1), np.eye(1), np.array([[check_positive(q, "q")]]), np.eye(1)
+    level = np.where(np.arange(n) >= onset, float(step), 0.0)
+    z = np.stack([level + as_rng(int(s)).normal(size=n) for s in seeds])
+    kf = np.stack([run_linear(F, H, Q, R, [0.0], [[1.0]], row[:, None]).x[:, 0] for row in z])
+    runs = [run_strong_tracking(F, H, Q, R, [0.0], [[1.0]], row[:, None], rho=rho, beta=beta) for row in z]
+    return StepTracking(seeds=seeds, level=level, z=z, kf=kf, stkf=np.stack([r.x[:, 0] for r in runs]),
+                        lam=np.stack([r.lam[:, 0] for r in runs]), onset=onset)

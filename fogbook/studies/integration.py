@@ -22,7 +22,8 @@ import numpy as np
 
 from ..earth import radii
 from ..ins_errors import STATE
-from ..integration import IntegrationConfig, loosely_coupled
+from .._random import check_seeds
+from ..integration import IntegrationConfig, loosely_coupled, loosely_coupled_batch
 from ..rotation import quat_from_rotvec, quat_multiply
 from ..sim import AccelSpec, FogSpec, GnssReceiver, Imu, Segment, driven
 from ..units import DEG, from_si, to_si
@@ -64,6 +65,7 @@ class GyroModelNavStudy:
     nav_nees: dict
     sigma_deg_h: float
     tc_s: float
+    seeds: tuple | None = None
 
     def _during(self) -> np.ndarray:
         return (self.t >= self.outage[0]) & (self.t <= self.outage[1])
@@ -87,6 +89,20 @@ class GyroModelNavStudy:
     def mean_nees(self, key) -> float:
         """Diagonal NEES of the navigation states, averaged over runs and epochs (1 if honest)."""
         return float(np.mean(self.nav_nees[key]))
+
+    def run_inside_3sigma(self, key) -> dict:
+        """Per run (runs,): fraction of epochs inside +-3 sigma, heading and horizontal position (both axes)."""
+        h = np.abs(self.heading_err[key]) <= 3 * self.heading_sigma[key]
+        p = np.all(np.abs(self.pos_err[key]) <= 3 * self.pos_sigma[key], axis=-1)
+        return {"heading": h.mean(axis=1), "position": p.mean(axis=1)}
+
+    def run_outage_drift(self, key) -> np.ndarray:
+        """Per run (runs,): largest horizontal position error (m) during the outage."""
+        return np.hypot(*np.moveaxis(self.pos_err[key][:, self._during()], -1, 0)).max(axis=1)
+
+    def run_nees(self, key) -> np.ndarray:
+        """Per run (runs,): diagonal NEES of the 9 navigation states averaged over the epochs."""
+        return np.mean(self.nav_nees[key], axis=1)
 
     def table(self) -> str:
         lines = [f"{'truth':>9} {'model':>9} {'RMS psi (arcmin)':>17} {'outage drift (m)':>17} "
@@ -116,11 +132,19 @@ def _configs(gyro_markov: FogSpec, accel: AccelSpec, sigma: float, **common) -> 
 def gyro_model_navigation_study(n_runs: int = 1, *, sigma_deg_h: float = 0.5, tc_s: float = 120.0,
                                 outage=(420.0, 510.0), fs: float = 20.0, lat: float = 34.0 * DEG,
                                 arw_deg_sqrt_h: float = 0.02, accel_bias_ug: float = 100.0,
-                                rng=0) -> GyroModelNavStudy:
+                                rng=0, seeds=None) -> GyroModelNavStudy:
     """Simulate a drive (:func:`drive_segments`) with a gyro whose error is either a random constant
     (per axis N(0, sigma^2), held) or a first-order Markov process (sigma, tau = ``tc_s``), GNSS
     position and velocity at 1 Hz with an ``outage`` (s), and integrate each record with both filter
-    models. The initial attitude is off by [20", -20", 3'] and covered by the filter's prior."""
+    models. The initial attitude is off by [20", -20", 3'] and covered by the filter's prior.
+
+    ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
+    GNSS noise, constant biases and IMU noise from ``seeds[k]`` alone, exactly as the one-run study with
+    ``rng=seeds[k]`` does, and all runs go through the filters together
+    (:func:`fogbook.integration.loosely_coupled_batch`); ``n_runs`` and ``rng`` are then not used."""
+    if seeds is not None:
+        return _navigation_ensemble(check_seeds(seeds), sigma_deg_h=sigma_deg_h, tc_s=tc_s, outage=outage, fs=fs,
+                                    lat=lat, arw_deg_sqrt_h=arw_deg_sqrt_h, accel_bias_ug=accel_bias_ug)
     n_runs = check_int(n_runs, "n_runs", minimum=1)
     check_positive(sigma_deg_h, "sigma_deg_h")
     check_positive(tc_s, "tc_s")
@@ -160,3 +184,56 @@ def gyro_model_navigation_study(n_runs: int = 1, *, sigma_deg_h: float = 0.5, tc
     arr = {name: {k: np.array(v) for k, v in d.items()} for name, d in out.items()}
     return GyroModelNavStudy(res.t_fix, tuple(float(x) for x in outage), res.valid, arr["he"], arr["hs"], arr["pe"],
                              arr["ps"], arr["nees"], float(sigma_deg_h), float(tc_s))
+
+
+def _navigation_setup(sigma_deg_h, tc_s, fs, lat, arw_deg_sqrt_h, accel_bias_ug):
+    """Truth, sensor specs, the two filter configs and the initial attitude shared by every run."""
+    truth = driven(drive_segments(), fs, lat)
+    accel = AccelSpec(bias_ug=accel_bias_ug, vrw_ug_sqrt_hz=20.0)
+    gyro_markov = FogSpec(markov_sigma_deg_h=sigma_deg_h, markov_tc_s=tc_s, arw_deg_sqrt_h=arw_deg_sqrt_h)
+    sigma = to_si(sigma_deg_h, "deg/h")
+    att_sigma = (to_si(30.0, "arcsec"),) * 2 + (to_si(5.0, "arcmin"),)
+    cfgs = _configs(gyro_markov, accel, sigma, measure="posvel", att_sigma=att_sigma, vel_sigma=0.05,
+                    pos_sigma=3.0, accel_sigma=to_si(2 * accel_bias_ug, "ug"))
+    phi0 = np.array([to_si(20.0, "arcsec"), -to_si(20.0, "arcsec"), to_si(3.0, "arcmin")])
+    q0 = quat_multiply(quat_from_rotvec(-phi0), truth.q_bn[0])
+    return truth, accel, gyro_markov, cfgs, q0
+
+
+def _navigation_ensemble(seeds, *, sigma_deg_h, tc_s, outage, fs, lat, arw_deg_sqrt_h,
+                         accel_bias_ug) -> GyroModelNavStudy:
+    """The study with one seed per run, all 4 x len(seeds) filter runs in one batch."""
+    check_positive(sigma_deg_h, "sigma_deg_h")
+    check_positive(tc_s, "tc_s")
+    truth, accel, gyro_markov, cfgs, q0 = _navigation_setup(sigma_deg_h, tc_s, fs, lat, arw_deg_sqrt_h,
+                                                            accel_bias_ug)
+    keys = [(t, m) for t in TRUTHS for m in MODELS]
+    imus, fixes, configs, labels = [], [], [], []
+    for seed in seeds:
+        gen = np.random.default_rng(seed)       # the draw order of the one-run study with rng=seed
+        gnss = GnssReceiver(outages=(tuple(outage),)).measure(truth, rng=gen)
+        for tr in TRUTHS:
+            if tr == "constant":
+                gyro = [FogSpec(bias_deg_h=b, arw_deg_sqrt_h=arw_deg_sqrt_h) for b in gen.normal(0.0, sigma_deg_h, 3)]
+            else:
+                gyro = gyro_markov
+            data = Imu(gyro=gyro, accel=accel).measure(truth, rng=gen)
+            for m in MODELS:
+                imus.append(data), fixes.append(gnss), configs.append(cfgs[m]), labels.append((tr, m))
+    results = loosely_coupled_batch(imus, fixes, q0, truth.vel_n[0], truth.pos[0], configs)
+    out = {name: {k: [] for k in keys} for name in ("he", "hs", "pe", "ps", "nees")}
+    r_m, r_n = radii(lat)
+    for res, k in zip(results, labels):
+        e = res.errors(truth)
+        idx = np.searchsorted(e.t, res.t_fix - 1e-9)
+        err = np.concatenate([e.att[idx], e.vel[idx], e.pos[idx]], axis=1)
+        std = res.std[:, STATE.nav]
+        out["he"][k].append(err[:, 2])
+        out["hs"][k].append(std[:, 2])
+        out["pe"][k].append(e.pos_m[idx, :2])
+        out["ps"][k].append(np.stack([std[:, 7] * r_n * np.cos(lat), std[:, 6] * r_m], axis=1))
+        out["nees"][k].append(np.mean((err / std) ** 2, axis=1))
+    arr = {name: {k: np.array(v) for k, v in d.items()} for name, d in out.items()}
+    res = results[-1]
+    return GyroModelNavStudy(res.t_fix, tuple(float(x) for x in outage), res.valid, arr["he"], arr["hs"], arr["pe"],
+                             arr["ps"], arr["nees"], float(sigma_deg_h), float(tc_s), tuple(seeds))

@@ -11,7 +11,30 @@ Besides the sensor specs, a run can carry the installation errors of §7.1.2 thr
 table axis tilted in the navigation frame (``base_pitch``, ``base_roll``: the tilt stays fixed while the
 table turns, so each position is levelled differently), a slowly turning base (``base_rate_en``,
 horizontal, rad/s) and a magnetic field fixed in the navigation frame (``magnetic_field_mT``, ENU,
-acting through ``FogSpec.magnetic_deg_h_per_mT``, the Faraday effect).
+acting through ``FogSpec.magnetic_deg_h_per_mT``, the Faraday effect: axial and cross-axis (radial)
+sensitivities, see :func:`magnetic_rate_en`).
+
+Accelerometer layout (``accel_on_table``). By default the two levelling accelerometers turn with the
+table, like the gyros (one IMU block on the table top): a constant accelerometer bias is then a constant
+tilt error at every position, a constant error -Omega_U b/g on each levelled gyro reading, and it
+cancels with the gyro bias. With ``accel_on_table=False`` they sit on the base (the common alternative:
+a levelling pair under the indexing table): they measure the tilt of the table axis once, in base axes,
+and the levelling rotates it into each table position. Their bias is then a tilt error fixed in the
+navigation frame, a horizontal rate v = -(Omega_U / g) b_n fixed in n like the magnetic one, and it is
+not cancelled: delta psi = -tan L b_E / g, with b_E the east component of the bias vector (magnitude
+tan L |b| / g, about 70 arcsec for 500 ug at 34 deg). Base-fixed accelerometers see the tilt of the
+table axis only, not a tilt of the table top on its axis (``pitch``, ``roll``).
+
+Table errors. ``index_error`` (rad, scalar or one per position) makes the table stop at the nominal
+positions plus that error while the estimator is given the nominal ones (the 转位 / indexing error);
+``tilt_correction=True`` lets the estimator measure the table-axis tilt with the accelerometers and remove
+its second-order index error (:func:`fogbook.northfinder.fit_positions`). The true heading is the Euler
+yaw of the body at table angle 0 (the base frame with the table-top tilt), at the start of the first
+dwell's data: the requested heading on a level, fixed base.
+
+Seeds. :func:`monte_carlo` takes ``seeds=`` (one seed per run, e.g.
+:func:`fogbook.book.claims.seed_set`): run k then draws its noise from ``seeds[k]`` alone, so that each
+run's error can enter an ensemble under its own seed.
 """
 from __future__ import annotations
 
@@ -22,10 +45,11 @@ from typing import Sequence
 import numpy as np
 
 from .. import northfinder as nf
-from .._random import rng as as_rng
+from .._random import check_seeds, rng as as_rng
 from ..denoise import ArNoiseModel
 from ..earth import check_angles_rad
 from ..sim import AccelSpec, FogSpec, Imu, ImuData, MotionTruth, allan_closed_form, field_in_body, static, turntable
+from ..rotation import dcm_from_euler, dcm_from_rotvec, euler_from_dcm
 from ..units import PPM, UG, UG_PER_SQRT_HZ, from_si
 from ..validate import as_array, check_int, check_nonnegative, check_positive
 
@@ -66,12 +90,14 @@ class MonteCarloResult:
     """Monte Carlo heading errors (rad) of ``n_runs`` runs and the closed-form budget of the same scheme.
 
     ``errors`` (n_runs,) plain dwell means; ``errors_kf`` (n_runs,) with the 12-state filter's means
-    (None unless asked); ``mean``/``std`` of ``errors``; ``budget`` a NorthFinderBudget.
+    (None unless asked); ``mean``/``std`` of ``errors``; ``budget`` a NorthFinderBudget; ``seeds`` the seed
+    of each run when they were given (``seeds=``), else None.
     """
 
     errors: np.ndarray
     errors_kf: np.ndarray | None
     budget: nf.NorthFinderBudget
+    seeds: tuple[int, ...] | None = None
 
     @property
     def mean(self) -> float:
@@ -113,17 +139,18 @@ def _positions(scheme, n_positions, start) -> np.ndarray:
 
 
 def _truth(positions, heading, dwell, slew, settle, fs, latitude, pitch, roll, base_pitch=0.0, base_roll=0.0,
-           base_rate_en=(0.0, 0.0)):
+           base_rate_en=(0.0, 0.0), index_error=None):
     """Turntable truth, the samples used at each position and the true heading.
 
-    On a level, fixed base the true heading is ``heading`` (the body yaw at position 0). On a tilted or
-    turning base the table angle is not the body yaw (C_nt C_z(yaw) has Euler yaw yaw + O(tilt^2)), so
-    the true heading is the body's Euler yaw at the start of the first dwell's data.
+    The table stops at ``positions + index_error``. On a level, fixed base the true heading is ``heading``
+    (the body yaw at table angle 0). On a tilted or turning base the table angle is not the body yaw
+    (C_nt C_z(yaw) has Euler yaw yaw + O(tilt^2)), so the true heading is the Euler yaw of the body at
+    table angle 0, C_nt(t_0) C_z(heading) C_x(pitch) C_y(roll), at the start t_0 of the first dwell's data.
     """
     heading = float(check_angles_rad(heading, "heading", limit=4 * math.pi))
     dwell = check_positive(dwell, "dwell")
     settle = check_nonnegative(settle, "settle")
-    yaw = heading + positions
+    yaw = heading + positions + _index_error(index_error, positions.size)
     yaw = yaw - 2.0 * math.pi * math.floor(np.max(yaw) / (2.0 * math.pi)) if np.max(yaw) > 2 * math.pi else yaw
     w = as_array(base_rate_en, "base_rate_en", ndim=1, shape=(2,))
     truth, windows = turntable(yaw, dwell + settle, slew, fs, latitude, pitch=pitch, roll=roll, base_pitch=base_pitch,
@@ -134,8 +161,23 @@ def _truth(positions, heading, dwell, slew, settle, fs, latitude, pitch, roll, b
         raise ValueError("dwell * fs must be a whole number of samples")
     used[:, 1] = np.minimum(used[:, 1], windows[:, 1])
     if base_pitch != 0.0 or base_roll != 0.0 or np.any(w):
-        heading = float(truth.euler[used[0, 0], 2])
+        t0 = float(truth.t[used[0, 0]])
+        c_nt = dcm_from_rotvec(t0 * np.array([w[0], w[1], 0.0])) @ dcm_from_euler([base_pitch, base_roll, 0.0])
+        heading = float(euler_from_dcm(c_nt @ dcm_from_euler([pitch, roll, heading]))[2])
     return heading, truth, used
+
+
+def _index_error(index_error, n: int) -> np.ndarray:
+    """Index errors (rad) of the n positions: 0, a scalar for every position, or one per position."""
+    if index_error is None:
+        return np.zeros(n)
+    e = as_array(index_error, "index_error", ndim=(0, 1))
+    if e.ndim == 1 and e.size != n:
+        raise ValueError(f"index_error must be a scalar or have one entry per position ({n}), got {e.size}")
+    if np.any(np.abs(e) >= 0.1):
+        raise ValueError(f"index_error must be small table-angle errors in rad (|.| < 0.1 rad), got max "
+                         f"{np.max(np.abs(e)):.4g}: degrees? convert with fogbook.units.to_si(x, 'deg')")
+    return np.broadcast_to(e, (n,)).astype(float)
 
 
 def _window_means(x: np.ndarray, windows: np.ndarray, dt: float) -> np.ndarray:
@@ -152,7 +194,8 @@ def simulate(scheme, heading: float, gyro, accel, dwell: float, latitude: float,
              n_positions: int | None = None, start: float = 0.0, slew: float = 5.0, settle: float = 2.0,
              fs: float = 10.0, pitch: float = 0.0, roll: float = 0.0, gyro_mounting=None, accel_mounting=None,
              level: bool = True, hint: float | None = None, base_pitch: float = 0.0, base_roll: float = 0.0,
-             base_rate_en=(0.0, 0.0), magnetic_field_mT=None) -> NorthFinderRun:
+             base_rate_en=(0.0, 0.0), magnetic_field_mT=None, accel_on_table: bool = True, index_error=None,
+             tilt_correction: bool = False) -> NorthFinderRun:
     """A complete simulated north-finding run through :mod:`fogbook.sim` (Book §7.1, §7.3).
 
     Parameters
@@ -174,24 +217,42 @@ def simulate(scheme, heading: float, gyro, accel, dwell: float, latitude: float,
     base_rate_en : (2,) horizontal angular rate [east, north] of the base (rad/s), turning the table axis
     magnetic_field_mT : (3,) field [E, N, U] (mT) fixed in the navigation frame (e.g. the geomagnetic
         field), seen through each gyro's ``magnetic_deg_h_per_mT``
+    accel_on_table : True (default): the accelerometers turn with the table (the IMU block on the table
+        top); False: they sit on the base, aligned with the table axes at table angle 0, and measure the
+        table-axis tilt in base axes, which the levelling rotates into each position (their bias is then not
+        cancelled, see the module docstring). ``run.accel`` holds the specific force used for levelling,
+        in table axes; ``run.record`` then carries ideal accelerometers (the base pair is measured apart).
+    index_error : rad, scalar or (P,): the table stops at the nominal positions plus this error; the
+        estimator (and the rotation of base-fixed accelerometer readings) uses the nominal positions
+    tilt_correction : estimate the table-axis tilt from the accelerometer means and remove its second-order
+        index error (:func:`fogbook.northfinder.fit_positions`; needs ``level=True``)
     """
     lat = nf.check_latitude(latitude)
     positions = _positions(scheme, n_positions, start)
     psi, truth, used = _truth(positions, heading, dwell, slew, settle, fs, lat, pitch, roll, base_pitch, base_roll,
-                              base_rate_en)
-    imu = Imu(gyro_specs(gyro, n_gyros), _accel_triad(accel), gyro_mounting, accel_mounting)
-    rec = imu.measure(truth, as_rng(rng), magnetic_field_mT=_body_field(truth, magnetic_field_mT))
+                              base_rate_en, index_error)
+    gen = as_rng(rng)
+    on_table = _check_layout(accel_on_table)
+    imu = Imu(gyro_specs(gyro, n_gyros), _accel_triad(accel) if on_table else AccelSpec(), gyro_mounting,
+              accel_mounting if on_table else None)
+    base = None if on_table else _base_accelerometers(positions, heading, dwell, slew, settle, fs, lat, base_pitch,
+                                                      base_roll, base_rate_en, accel, accel_mounting)
+    rec = imu.measure(truth, gen, magnetic_field_mT=_body_field(truth, magnetic_field_mT))
     rates = _window_means(rec.dtheta, used, rec.dt)[:, _columns(n_gyros)]
-    f = _window_means(rec.dv, used, rec.dt)[:, :2]
+    f = _window_means(rec.dv, used, rec.dt)[:, :2] if base is None else _base_accel_means(base, used, positions, gen)
     hint = psi + math.radians(20.0) if hint is None else hint
+    if tilt_correction and not level:
+        raise ValueError("tilt_correction needs level=True: the accelerometers measure the tilt")
     est = nf.heading_from_positions(rates[:, 0] if n_gyros == 1 else rates, positions, lat,
-                                    accel=f if level else None, hint=hint)
+                                    accel=f if level else None, hint=hint, tilt_correction=tilt_correction)
     return NorthFinderRun(psi, est, float(nf.wrap_angle(est - psi)), positions, rates, f, used, rec, truth,
                           float(truth.t[-1]))
 
 
 def errors_from_specs(gyro, accel, n_gyros: int = 2, gyro_mounting=None, *, magnetic_field_mT=None,
-                      base_rate_en=(0.0, 0.0)) -> nf.NorthFinderErrors:
+                      base_rate_en=(0.0, 0.0), accel_on_table: bool = True, index_error=0.0, index_noise: float = 0.0,
+                      table_tilt=(0.0, 0.0), levelled: bool = True,
+                      tilt_corrected: bool = False) -> nf.NorthFinderErrors:
     """The budget's error sources (SI) from the sensor specs and installation used by :func:`simulate`.
 
     The gyros' stationary correlated terms (bias instability, Markov, quantisation) enter through their
@@ -199,7 +260,10 @@ def errors_from_specs(gyro, accel, n_gyros: int = 2, gyro_mounting=None, *, magn
     first gyro (the budget assumes equal random specs); scale factor and horizontal misalignment per gyro
     (x gyro: M[0, 1]; forward gyro: -M[1, 0]). The accelerometer bias instability and velocity quantum
     enter through the closed-form Allan curve of an ``AccelSpec`` holding just those terms (the white part
-    is ``accel_vrw``). ``base_rate_en`` passes through; the magnetic term is :func:`magnetic_rate_en`.
+    is ``accel_vrw``). ``base_rate_en`` and ``accel_on_table`` (the accelerometer layout of
+    :func:`simulate`) pass through; the magnetic term is :func:`magnetic_rate_en`. The table errors
+    (``index_error``, ``index_noise``, ``table_tilt`` = (base_pitch, base_roll)) and the estimator's
+    ``levelled`` / ``tilt_corrected`` pass through to :class:`fogbook.northfinder.NorthFinderErrors`.
     """
     triad = gyro_specs(gyro, n_gyros)
     g = [triad[c] for c in _columns(n_gyros)]
@@ -223,7 +287,10 @@ def errors_from_specs(gyro, accel, n_gyros: int = 2, gyro_mounting=None, *, magn
         magnetic_rate=float(np.hypot(*v)), declination=float(math.atan2(v[0], v[1])),
         base_rate_en=tuple(float(x) for x in as_array(base_rate_en, "base_rate_en", ndim=1, shape=(2,))),
         accel_bias=[acc[0].bias_ug * UG, acc[1].bias_ug * UG], accel_vrw=a0.vrw_ug_sqrt_hz * UG_PER_SQRT_HZ,
-        accel_bias_instability_adev=(lambda tau: allan_closed_form(accel_corr, tau)) if has_accel_corr else None)
+        accel_bias_instability_adev=(lambda tau: allan_closed_form(accel_corr, tau)) if has_accel_corr else None,
+        accel_on_table=_check_layout(accel_on_table), index_error=index_error, index_noise=index_noise,
+        table_tilt=tuple(float(x) for x in as_array(table_tilt, "table_tilt", ndim=1, shape=(2,))), levelled=levelled,
+        tilt_corrected=tilt_corrected)
 
 
 def magnetic_rate_en(gyro, n_gyros: int, magnetic_field_mT) -> np.ndarray:
@@ -235,6 +302,13 @@ def magnetic_rate_en(gyro, n_gyros: int, magnetic_field_mT) -> np.ndarray:
     positions (cancelled). So v = k_a (B_E, B_N) + k_1 (B_N, -B_E) for the x gyro and
     k_a (B_E, B_N) - k_2 (B_N, -B_E) for the y gyro: the budget's k_B H_h (sin D, cos D). The budget holds
     one v for all gyros, so two gyros must give the same v (ValueError otherwise).
+
+    The axial term k_a acts along the field (a heading error (k_a H_h / Omega_N) sin D, small for a small
+    declination D); the in-plane terms k_1, k_2 are the coil's radial sensitivity, which acts 90 deg from
+    the field (a heading error (k_r H_h / Omega_N) cos D). In polarisation-maintaining fibre coils the
+    radial sensitivity is usually the larger, so a model with the axial term alone understates the
+    magnetic north-finding error. Identical coils mounted 90 deg apart on the table give x-gyro k_1 =
+    -y-gyro k_2, the representable case.
     """
     triad = gyro_specs(gyro, n_gyros)
     b = as_array(magnetic_field_mT, "magnetic_field_mT", ndim=1, shape=(3,))
@@ -248,6 +322,35 @@ def magnetic_rate_en(gyro, n_gyros: int, magnetic_field_mT) -> np.ndarray:
                          f"{vs[0].tolist()} and {vs[1].tolist()} rad/s: the budget's magnetic term holds one "
                          "k_B H_h for both gyros (equal axial sensitivities, x-gyro k_1 = -y-gyro k_2)")
     return vs[-1]
+
+
+def _check_layout(accel_on_table) -> bool:
+    if not isinstance(accel_on_table, (bool, np.bool_)):
+        raise TypeError(f"accel_on_table must be True (accelerometers on the table) or False (on the base), "
+                        f"got {accel_on_table!r}")
+    return bool(accel_on_table)
+
+
+def _base_accelerometers(positions, heading, dwell, slew, settle, fs, lat, base_pitch, base_roll, base_rate_en,
+                         accel, accel_mounting):
+    """Truth and IMU of accelerometers fixed to the base, aligned with the table axes at table angle 0.
+
+    The base frame is the body frame with the table at angle 0 and no table-top tilt: the same turntable
+    truth with the table held still (every position equal), so it carries the base tilt and base rate.
+    """
+    _, base_truth, _ = _truth(np.zeros_like(positions), heading, dwell, slew, settle, fs, lat, 0.0, 0.0, base_pitch,
+                              base_roll, base_rate_en)
+    return base_truth, Imu(FogSpec(), _accel_triad(accel), None, accel_mounting)
+
+
+def _base_accel_means(base, used, positions, gen) -> np.ndarray:
+    """(P, 2) dwell-mean base-accelerometer specific force rotated into the table axes of each position."""
+    truth, imu = base
+    rec = imu.measure(truth, gen)
+    f = _window_means(rec.dv, used, rec.dt)[:, :2]
+    c, s = np.cos(positions), np.sin(positions)
+    # body axes at table angle phi are the base axes turned by phi about the table axis: f_b = C_z(phi)^T f_base
+    return np.column_stack([c * f[:, 0] + s * f[:, 1], -s * f[:, 0] + c * f[:, 1]])
 
 
 def _body_field(truth: MotionTruth, magnetic_field_mT):
@@ -272,48 +375,75 @@ def calibrate_models(gyro, accel, latitude: float, duration: float, fs: float, r
     return tuple(nf.online_ar2_model(x) for x in cols)
 
 
-def monte_carlo(scheme, heading: float, gyro, accel, dwell: float, latitude: float, n_runs: int, rng=None, *,
+def monte_carlo(scheme, heading: float, gyro, accel, dwell: float, latitude: float, n_runs: int | None, rng=None, *,
                 n_gyros: int = 2, n_positions: int | None = None, start: float = 0.0, slew: float = 5.0,
                 settle: float = 2.0, fs: float = 10.0, pitch: float = 0.0, roll: float = 0.0,
                 gyro_mounting=None, accel_mounting=None, level: bool = True, models: Sequence | None = None,
                 hint: float | None = None, base_pitch: float = 0.0, base_roll: float = 0.0,
-                base_rate_en=(0.0, 0.0), magnetic_field_mT=None) -> MonteCarloResult:
+                base_rate_en=(0.0, 0.0), magnetic_field_mT=None, accel_on_table: bool = True,
+                seeds=None, index_error=None, tilt_correction: bool = False) -> MonteCarloResult:
     """Monte Carlo of the north-finding error: one truth, ``n_runs`` fresh IMU records (Book §7.2-7.4).
 
     The heading is solved for every run from the dwell means (``errors``) and, when ``models`` (AR(2)
     models of the sensors, :func:`calibrate_models`) are given, from the 12-state filter's estimates
     (``errors_kf``, :func:`fogbook.northfinder.kalman_means`). The budget is computed for the same
-    scheme, dwell and gap (slew + settle), with the magnetic field and the base rate of the runs; the
-    base tilt has no budget term (levelling removes it).
+    scheme, dwell and gap (slew + settle), with the magnetic field, the base rate, the base tilt (its
+    ``table_tilt`` term: second order when levelled, first order when not, 0 with ``tilt_correction``) and
+    the ``index_error`` (one fixed table error for every run, as in :func:`simulate`). ``accel_on_table`` as in :func:`simulate` (the
+    budget's accelerometer-bias term follows the layout); the 12-state filter needs the accelerometers on
+    the table. ``seeds`` (optional): one seed per run, run k drawing its noise from ``seeds[k]`` alone
+    (e.g. :func:`fogbook.book.claims.seed_set`, so that each run's error can enter an ensemble); ``rng`` is
+    then not used and ``n_runs`` may be None (when given it must equal ``len(seeds)``).
     """
     lat = nf.check_latitude(latitude)
-    n_runs = check_int(n_runs, "n_runs", minimum=2)
+    if seeds is not None:
+        seeds = check_seeds(seeds, "seeds", None if n_runs is None else check_int(n_runs, "n_runs", minimum=2))
+        n_runs = len(seeds)
+        gens = [as_rng(s) for s in seeds]
+    else:
+        if n_runs is None:
+            raise ValueError("monte_carlo needs n_runs or seeds")
+        n_runs = check_int(n_runs, "n_runs", minimum=2)
+        gens = [as_rng(rng)] * n_runs
+    on_table = _check_layout(accel_on_table)
+    if models is not None and not on_table:
+        raise ValueError("models (the 12-state filter) need the accelerometers on the table (accel_on_table=True)")
+    if tilt_correction and not level:
+        raise ValueError("tilt_correction needs level=True: the accelerometers measure the tilt")
     positions = _positions(scheme, n_positions, start)
     psi, truth, used = _truth(positions, heading, dwell, slew, settle, fs, lat, pitch, roll, base_pitch, base_roll,
-                              base_rate_en)
+                              base_rate_en, index_error)
     field = _body_field(truth, magnetic_field_mT)
-    imu = Imu(gyro_specs(gyro, n_gyros), _accel_triad(accel), gyro_mounting, accel_mounting)
-    gen = as_rng(rng)
+    imu = Imu(gyro_specs(gyro, n_gyros), _accel_triad(accel) if on_table else AccelSpec(), gyro_mounting,
+              accel_mounting if on_table else None)
+    base = None if on_table else _base_accelerometers(positions, heading, dwell, slew, settle, fs, lat, base_pitch,
+                                                      base_roll, base_rate_en, accel, accel_mounting)
     hint = psi + math.radians(20.0) if hint is None else hint
     cols = _columns(n_gyros)
     errs, errs_kf = np.empty(n_runs), np.empty(n_runs) if models is not None else None
-    for r in range(n_runs):
+    for r, gen in enumerate(gens):
         rec = imu.measure(truth, gen, magnetic_field_mT=field)
         rates = _window_means(rec.dtheta, used, rec.dt)[:, cols]
-        f = _window_means(rec.dv, used, rec.dt)[:, :2]
-        errs[r] = _solve_error(rates, f, positions, lat, psi, level, hint)
+        if base is None:
+            f = _window_means(rec.dv, used, rec.dt)[:, :2]
+        else:
+            f = _base_accel_means(base, used, positions, gen)
+        errs[r] = _solve_error(rates, f, positions, lat, psi, level, hint, tilt_correction)
         if models is not None:
             kr, kf_ = _kalman_position_means(rec, used, cols, models)
-            errs_kf[r] = _solve_error(kr, kf_, positions, lat, psi, level, hint)
+            errs_kf[r] = _solve_error(kr, kf_, positions, lat, psi, level, hint, tilt_correction)
     errors = errors_from_specs(gyro, accel, n_gyros, gyro_mounting, magnetic_field_mT=magnetic_field_mT,
-                               base_rate_en=base_rate_en)
+                               base_rate_en=base_rate_en, accel_on_table=on_table,
+                               index_error=0.0 if index_error is None else _index_error(index_error, positions.size),
+                               table_tilt=(base_pitch, base_roll), levelled=bool(level),
+                               tilt_corrected=bool(tilt_correction))
     budget = nf.error_budget(positions, psi, lat, dwell, errors, gap=slew + settle, n_gyros=n_gyros)
-    return MonteCarloResult(errs, errs_kf, budget)
+    return MonteCarloResult(errs, errs_kf, budget, seeds)
 
 
-def _solve_error(rates, f, positions, lat, psi, level, hint) -> float:
+def _solve_error(rates, f, positions, lat, psi, level, hint, tilt_correction=False) -> float:
     est = nf.heading_from_positions(rates[:, 0] if rates.shape[1] == 1 else rates, positions, lat,
-                                    accel=f if level else None, hint=hint)
+                                    accel=f if level else None, hint=hint, tilt_correction=tilt_correction)
     return float(nf.wrap_angle(est - psi))
 
 

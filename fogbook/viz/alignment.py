@@ -34,6 +34,9 @@ __all__ = [
     "fig_free_inertial",
     "fig_self_align_flow",
     "fig_gravity_cone",
+    "fig_moving_base_coarse",
+    "fig_moving_base_ensemble",
+    "fig_hand_over",
     "ExplorerResult",
     "AlignmentExplorer",
 ]
@@ -262,7 +265,7 @@ class AlignmentExplorer(Explorer):
     the right the final level and heading errors as bars. Each amplitude's record is simulated and
     aligned once (history every 10 s, the sway method every 30 s; :meth:`warm_up` does all 21 slider
     positions before the widget shows), so an alignment-time move reads the history, and the sway
-    method aligns the record's first T s once (~5 ms) for times between its points.
+    method aligns the record's first T s once for times between its points.
     """
 
     figsize = (9.0, 3.6)
@@ -339,8 +342,8 @@ class AlignmentExplorer(Explorer):
 
     def warm_up(self) -> None:
         """Simulate and align every amplitude position of the slider once, and every alignment time at the
-        default amplitude (~1.5 s): no slider move waits for a simulation, and a time move at another
-        amplitude aligns once (<= 25 ms)."""
+        default amplitude: no slider move waits for a simulation, and a time move at another
+        amplitude aligns once (benchmarks/bench_browser.py times both kinds of move)."""
         specs = self.sliders()
         amp, times = specs["amplitude_deg"], specs["align_time_s"]
         for amplitude in np.arange(amp.lo, amp.hi + amp.step / 2, amp.step):
@@ -369,3 +372,52 @@ class AlignmentExplorer(Explorer):
 
     def dynamic_artists(self) -> list:
         return [*self._lines.values(), self._marker, *self._bars_l, *self._bars_h]
+
+
+def fig_moving_base_coarse(s):
+    """RMS heading error of each coarse variant against the window on the 6-DOF moored ship
+    (CoarseMotionStudy, Book §5.4.1): the book's velocity vectors against the robust ones."""
+    fig, ax = new_figure(figsize=(7.5, 4.5))
+    r = from_si(s.rms_heading(), "arcsec")
+    for i, name in enumerate(s.variants):
+        ax.semilogy(s.durations, r[i], marker="o", label=name, lw=1.2 if "present" in name else 1.8,
+                    ls="--" if "present" in name else "-")
+    ax.set_xlabel("coarse window (s)")
+    ax.set_ylabel(f"RMS heading error over {len(s.seeds)} seas (arcsec)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize="x-small")
+    return fig
+
+
+def fig_moving_base_ensemble(ensembles: dict):
+    """Final heading error of each run against the filter's own ±3σ (dict label -> MovingBaseEnsemble)."""
+    fig, axes = new_figure(1, len(ensembles), figsize=(3.6 * len(ensembles), 4), sharey=False, squeeze=False)
+    for ax, (label, e) in zip(axes[0], ensembles.items()):
+        err, sig = from_si(e.err[:, 2], "arcsec"), from_si(e.sigma[:, 2], "arcsec")
+        k = np.arange(err.size)
+        ax.fill_between(k, -3 * sig, 3 * sig, color="0.85", step="mid", label="±3σ (filter)")
+        ax.plot(k, err, "o", ms=4, color="C3" if e.method == "present" else "C0", label="φ_U")
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_title(label, fontsize="small")
+        ax.set_xlabel("run (seed)")
+    axes[0][0].set_ylabel("heading error φ_U (arcsec)")
+    axes[0][0].legend(fontsize="x-small")
+    return fig
+
+
+def fig_hand_over(s):
+    """Free-inertial position error after self-alignment: the ensemble's RMS against the phi-angle model's
+    prediction from the alignment covariance, with and without its cross terms (HandOverStudy, Book §5.5)."""
+    fig, axes = new_figure(1, 2, figsize=(10, 4), sharey=True)
+    t = s.t / 60.0
+    for i, (ax, name) in enumerate(zip(axes, ("east", "north"))):
+        rms = np.sqrt(np.mean(s.pos_err[:, :, i] ** 2, axis=0))
+        ax.plot(t, np.abs(s.pos_err[:, :, i]).T, color="0.8", lw=0.6)
+        ax.plot(t, rms, "k", lw=2, label=f"RMS of {len(s.seeds)} runs")
+        ax.plot(t, np.sqrt(np.mean(s.sigma[:, :, i] ** 2, axis=0)), "C0--", lw=2, label="φ-model, full P0")
+        ax.plot(t, np.sqrt(np.mean(s.sigma_diag[:, :, i] ** 2, axis=0)), "C1:", lw=2, label="φ-model, diagonal P0")
+        ax.set_title(f"{name} position error", fontsize="small")
+        ax.set_xlabel("time since hand-over (min)")
+    axes[0].set_ylabel("|error| (m)")
+    axes[0].legend(fontsize="x-small")
+    return fig

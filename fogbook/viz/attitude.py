@@ -6,7 +6,7 @@ angle α (deg) — drive two log-log panels of |drift| against Ψ for every algo
 chosen Ψ and a table of the drifts there. All algorithms are evaluated together by
 :func:`fogbook.attitude.coning_drift` (closed forms from a single update, vectorised
 over the frequency grid, with the marker frequency as one extra grid point), so one
-update costs about 7–10 ms.
+update is one vectorised evaluation (timed by benchmarks/bench_browser.py, figures in its results file).
 
 :class:`ConingExplorer` is a :class:`fogbook.viz.explorer.Explorer`: ``sliders()``,
 ``build(fig)``, a pure ``update(**params)`` tested without a kernel, ``widget()`` and

@@ -28,8 +28,8 @@ An explorer is a figure, a few sliders, and a pure update function:
   they move only when the data leave them or shrink well inside them, so most frames are blitted.
 * :meth:`Explorer.warm_up` (called once by :meth:`Explorer.widget`) computes ahead what a slider
   move would otherwise compute on the spot (for instance one simulation per slider position).
-* Frames are encoded by :func:`encode_png` (PNG "up" filter, zlib level 1: ~2.5x faster than
-  Pillow's encoder at the same size).
+* Frames are encoded by :func:`encode_png` (PNG "up" filter, zlib level 1: faster than Pillow's
+  encoder at the same size).
 
 The figure is a :class:`matplotlib.figure.Figure` with an Agg canvas, never registered with
 ``pyplot``: a later ``plt.show()`` cannot print it a second time.
@@ -52,13 +52,23 @@ import zlib
 from dataclasses import dataclass
 from typing import Any
 
-import ipywidgets as w
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
-__all__ = ["SliderSpec", "Explorer", "encode_png", "sticky_log_limits", "sticky_span"]
+from .._extras import require_modules
+
+__all__ = ["SliderSpec", "Explorer", "encode_png", "sticky_log_limits", "sticky_span", "widgets"]
+
+
+def widgets():
+    """The ``ipywidgets`` module, imported when the first slider is built. It is part of the ``notebooks``
+    extra: without it the explorers' figures (``static_figure``, ``update``) still work, and building a
+    slider raises an ``ImportError`` naming the extra."""
+    require_modules("notebooks", "a slider (an explorer's widget())", "ipywidgets")
+    import ipywidgets  # lazy: the `notebooks` extra; figures (and `fogbook analyse`) work without it
+    return ipywidgets
 
 _PNG_COMPRESSION = 1   # zlib level of slider frames (level 6 costs ~20 ms per frame, for ~10 % fewer bytes)
 
@@ -155,6 +165,7 @@ class SliderSpec:
 
     def make(self, name: str):
         """The ipywidgets slider for this spec (label wide enough for its text)."""
+        w = widgets()
         label = self.label or name
         # the label is shown in full (description_width "initial"), and the track keeps ~240 px beside it
         width = 240 + 7 * len(label) + 60
@@ -320,6 +331,7 @@ class Explorer:
             if name in initial:
                 s.value = initial[name]
             sliders[name] = s
+        w = widgets()
         px_w = int(round(self.figsize[0] * self.dpi))
         image = w.Image(format="png", layout=w.Layout(width=f"{px_w}px", max_width="100%", height="auto"))
         text = w.HTML()

@@ -2,11 +2,12 @@
 
 Every function returns a :class:`matplotlib.figure.Figure` built with :func:`fogbook.viz.style.new_figure`
 and never calls ``plt.show()``. :class:`DetectionExplorer` is a :class:`fogbook.viz.explorer.Explorer`:
-sliders over the alarm threshold and the fault size move the operating point on the ROC curve and
-report detection delay, false alarms and missed detections.
+a slider over the alarm threshold and a selection slider over the precomputed fault sizes move the
+operating point on the ROC curve and report detection delay, false alarms and missed detections.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,7 @@ from matplotlib.patches import FancyBboxPatch
 from ..fault import detection_statistics
 from ..studies.fault import BridgeDemo, DetectionScenario, DetectionStudy, StressChannels, detection_study
 from ..validate import check_positive
-from .explorer import Explorer, SliderSpec
+from .explorer import Explorer, SliderSpec, widgets
 from .style import new_figure
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "bridge_figure",
     "roc_figure",
     "tracking_figure",
+    "ChoiceSpec",
     "DetectionResult",
     "DetectionExplorer",
 ]
@@ -166,6 +168,39 @@ def tracking_figure(t, truth, runs: dict, ylabel: str = "state"):
 
 
 @dataclass(frozen=True)
+class ChoiceSpec(SliderSpec):
+    """A slider that offers only the values in ``options`` (an ipywidgets ``SelectionSlider``).
+
+    For a parameter whose results were computed at a few values only (the fault sizes of the detection
+    explorer): every position of the slider is one of them, so the readout never names a value that
+    was not computed. ``lo``/``hi`` are the smallest and largest option.
+    """
+
+    options: tuple = ()
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        opts = tuple(float(o) for o in self.options)
+        if len(opts) < 2 or not all(math.isfinite(o) for o in opts) or list(opts) != sorted(set(opts)):
+            raise ValueError(f"ChoiceSpec.options must be two or more finite values in increasing order, "
+                             f"got {self.options!r}")
+        if self.value not in opts or self.lo != opts[0] or self.hi != opts[-1]:
+            raise ValueError(f"ChoiceSpec: value {self.value} must be one of the options {opts}, lo and hi "
+                             "their ends")
+        object.__setattr__(self, "options", opts)
+
+    def make(self, name: str):
+        """The ipywidgets ``SelectionSlider`` over the options (labels formatted with ``fmt``)."""
+        w = widgets()
+        label = self.label or name
+        width = 240 + 7 * len(label) + 60
+        return w.SelectionSlider(options=[(format(o, self.fmt), o) for o in self.options], value=self.value,
+                                 description=label, continuous_update=self.continuous_update,
+                                 style={"description_width": "initial"},
+                                 layout=w.Layout(width=f"{width}px", max_width="100%"))
+
+
+@dataclass(frozen=True)
 class DetectionResult:
     """What the explorer shows: fault size, threshold, and per detector false-alarm rate,
     missed-detection rate and mean delay (fixes)."""
@@ -190,7 +225,8 @@ class DetectionExplorer(Explorer):
     Parameters
     ----------
     scenario : DetectionScenario (the runs); kind : fault kind; sizes : fault sizes precomputed
-    (the size slider snaps to the nearest); detectors : which statistics to show.
+    (the size slider is a selection slider over exactly these; :meth:`update` refuses any other
+    size); detectors : which statistics to show.
     """
 
     figsize = (9.0, 3.6)
@@ -200,6 +236,9 @@ class DetectionExplorer(Explorer):
         self.sizes = np.asarray(sizes, float)
         if self.sizes.ndim != 1 or self.sizes.size < 2 or np.any(self.sizes <= 0):
             raise ValueError("sizes must hold at least 2 positive fault sizes")
+        if np.unique(self.sizes).size != self.sizes.size:
+            raise ValueError(f"sizes must be distinct, got {sizes!r}")
+        self.sizes = np.sort(self.sizes)
         self.detectors = tuple(detectors)
         self.studies = [detection_study(scenario, kind, float(s), rng=rng) for s in self.sizes]
         unknown = set(self.detectors) - set(self.studies[0].stats)
@@ -210,10 +249,10 @@ class DetectionExplorer(Explorer):
 
     def sliders(self):
         return {"threshold": SliderSpec(12.0, 2.0, 200.0, log=True, label="threshold"),
-                # steps of the smallest gap between the studied sizes: a step moves to another study
-                "size": SliderSpec(float(self.sizes[len(self.sizes) // 2]), float(self.sizes[0]),
-                                   float(self.sizes[-1]), step=float(np.min(np.diff(self.sizes))),
-                                   label="fault size")}
+                # only the computed sizes: the readout always names the study shown
+                "size": ChoiceSpec(float(self.sizes[len(self.sizes) // 2]), float(self.sizes[0]),
+                                   float(self.sizes[-1]), label="fault size", fmt="g",
+                                   options=tuple(float(s) for s in self.sizes))}
 
     def build(self, fig) -> None:
         self._ax_t, self._ax_r = fig.subplots(1, 2)
@@ -243,6 +282,9 @@ class DetectionExplorer(Explorer):
         threshold = check_positive(threshold, "threshold")
         size = check_positive(size, "size")
         j = int(np.argmin(np.abs(self.sizes - size)))
+        if not math.isclose(float(self.sizes[j]), size, rel_tol=1e-9):
+            raise ValueError(f"size {size:g} was not computed; the computed sizes are "
+                             f"{', '.join(f'{s:g}' for s in self.sizes)}")
         st: DetectionStudy = self.studies[j]
         fa, miss, delay = {}, {}, {}
         for d in self.detectors:

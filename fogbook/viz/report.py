@@ -59,6 +59,9 @@ def _terms_text(axis) -> str:
                  f"100 s {axis.bias_stability_100s:.4g} {axis.stability_unit}")
     if f.message:
         lines.append("warning: " + f.message)
+    if f.note:
+        lines.append("note: " + f.note)
+    lines += ["check: " + g.line() for g in axis.findings if g.severity != "note"]
     return "\n".join(lines)
 
 

@@ -34,7 +34,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-
                  "--disable-default-apps", "--disable-extensions"]
 HOW_TO_GET = ("install Chromium (Debian/Ubuntu: apt-get install chromium; macOS: brew install --cask chromium) "
               "or point FOGBOOK_CHROMIUM at a Chromium/Chrome binary, and pip install playwright "
-              '(the "browser" extra: pip install -e ".[test,browser]"); no browser download is needed')
+              '(the "browser" extra: pip install -e ".[notebooks,test,browser]"); no browser download is needed')
 
 
 def find_chromium() -> str | None:

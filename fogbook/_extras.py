@@ -1,0 +1,69 @@
+"""fogbook's optional dependency groups ("extras") and the error a missing one raises.
+
+``pip install fogbook`` (or ``pip install .`` in a checkout) brings the library and ``fogbook analyse``
+only: numpy, scipy, matplotlib, filterpy, control and anyascii. The rest is optional, by extra (the
+groups are declared in ``pyproject.toml``; ``environment.md`` says why each package is there):
+
+* ``notebooks``: the notebook stack (JupyterLab, ipywidgets, nbclient, nbformat, nbconvert, ipykernel,
+  nbval, jupyter-server-mathjax): the sliders, ``fogbook reproduce``, notebook tools and course tools.
+  The README's two quick-start commands install it.
+* ``rosbag``: ``rosbags``, to read IMU topics of ROS 1 / ROS 2 bags (:mod:`fogbook.formats`).
+* ``hdf5``: ``h5py``, to read MATLAB v7.3 ``.mat`` files (older ``.mat`` files need scipy only).
+
+A module or function that needs an extra checks for it and raises :class:`MissingExtraError`, an
+``ImportError`` whose message names the extra and the command that installs it.
+"""
+from __future__ import annotations
+
+import importlib
+import importlib.util
+from types import ModuleType
+
+__all__ = ["EXTRAS", "MissingExtraError", "require_modules", "import_optional"]
+
+#: extra -> what it is for (the packages are listed in pyproject.toml)
+EXTRAS = {
+    "notebooks": "the notebook stack (sliders, fogbook reproduce, notebook and course tools)",
+    "rosbag": "reading ROS bags (rosbags)",
+    "hdf5": "reading MATLAB v7.3 .mat files (h5py)",
+}
+
+
+class MissingExtraError(ImportError):
+    """An optional package of fogbook is not installed; the message names the extra that brings it."""
+
+    def __init__(self, extra: str, what: str, missing: list[str] | tuple[str, ...]) -> None:
+        names = ", ".join(missing)
+        hint = (" (in a checkout, `bash tools/run.sh test` installs it into .venv/)" if extra == "notebooks"
+                else "")
+        super().__init__(f"{what} needs {names}, part of fogbook's optional `{extra}` extra: "
+                         f"pip install 'fogbook[{extra}]'{hint}", name=missing[0] if missing else None)
+        self.extra = extra
+        self.missing = tuple(missing)
+
+
+def _installed(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):      # a parent package missing, or a module left half-imported
+        return False
+
+
+def require_modules(extra: str, what: str, *modules: str) -> None:
+    """Raise :class:`MissingExtraError` unless every one of ``modules`` can be imported (nothing is imported:
+    a module-level check costs microseconds, so a module that needs an extra can fail at import with a clear
+    message while keeping its heavy imports inside the functions that use them)."""
+    if extra not in EXTRAS:
+        raise ValueError(f"unknown extra {extra!r} (known: {sorted(EXTRAS)})")
+    missing = [m for m in modules if not _installed(m)]
+    if missing:
+        raise MissingExtraError(extra, what, missing)
+
+
+def import_optional(module: str, extra: str, what: str) -> ModuleType:
+    """Import ``module`` from the optional ``extra``; a clear :class:`MissingExtraError` when it is absent."""
+    require_modules(extra, what, module.split(".")[0])
+    try:
+        return importlib.import_module(module)
+    except ModuleNotFoundError as exc:     # the package is there but one of its own dependencies is not
+        raise MissingExtraError(extra, what, [exc.name or module]) from exc
