@@ -1,7 +1,8 @@
 # conda / mamba environment for fogbook (classroom or personal machine):
 #   conda env create -f environment.yml && conda activate fogbook
 # fogbook itself and filterpy 2.0.0 come from PyPI (pip inside conda); the rest from conda-forge.
-# It holds the core packages, the `notebooks` extra and the `test` extra (see pyproject.toml).
+# It holds the core packages, the `notebooks`, `test` and `course` extras (see pyproject.toml).
+# Binder builds from .binder/ instead (the same list without `-e .`, and a postBuild that installs fogbook).
 name: fogbook
 channels:
   - conda-forge
@@ -27,6 +28,8 @@ dependencies:
   - pytest-xdist>=3.5
   - statsmodels>=0.14
   - h5py>=3.0
+  # the `course` extra (lecturers: fogbook course release through nbgrader, autograding a course)
+  - nbgrader>=0.9
   - pip:
       - filterpy==2.0.0
       - nbval>=0.11

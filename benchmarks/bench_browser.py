@@ -9,7 +9,8 @@
   never drawn (cache misses): a fresh widget per explorer, warmed up as a notebook does, walked one
   step at a time from the default to the slider's end and then down from the default, each value
   drawn once (after the slider's positions run out, the midpoints between drawn values, which the
-  browser cannot reach: dearer than any real move for explorers that compute every position ahead).
+  browser cannot reach: dearer than any real move for explorers that compute every position ahead);
+  a slider over a few precomputed options (a selection slider) has none beyond those, and is left out.
 
 The figures go to ``benchmarks/results/browser.json``. Run this file directly to put
 those next to the latencies measured in a real browser (key press → new image decoded, from
@@ -65,7 +66,9 @@ def _explorers() -> dict:
 def _step(slider, sign: int) -> None:
     """Move an ipywidgets slider one step (one arrow-key press), as the browser does; this runs the
     widget's ``refresh`` (update, description, PNG into the image)."""
-    if hasattr(slider, "base"):           # FloatLogSlider: the step is in the exponent
+    if hasattr(slider, "options"):        # SelectionSlider: the next option
+        slider.index = min(len(slider.options) - 1, max(0, slider.index + sign))
+    elif hasattr(slider, "base"):         # FloatLogSlider: the step is in the exponent
         lo, hi = slider.base ** slider.min, slider.base ** slider.max
         slider.value = min(hi, max(lo, slider.value * slider.base ** (sign * slider.step)))
     else:
@@ -90,6 +93,11 @@ def _first_values(slider):
         for x in mids:
             yield slider.base ** x if log else x
         seen = sorted(seen + mids)
+
+
+#: sliders over a few precomputed options (ipywidgets SelectionSlider): they have only those values, all
+#: computed ahead, so no first-value benchmark (their moves are timed by slider_frame_x2)
+_SELECTIONS = {("11 detection", "size")}
 
 
 def _benchmarks() -> dict:
@@ -128,7 +136,8 @@ def _benchmarks() -> dict:
     out = {f"slider_frame_x2 {name} / {slider}": bench(name, slider)
            for name, sliders in slider_names.items() for slider in sliders}
     out.update({f"slider_first_value {name} / {slider}": first(name, slider)
-                for name, sliders in slider_names.items() for slider in sliders})
+                for name, sliders in slider_names.items() for slider in sliders
+                if (name, slider) not in _SELECTIONS})
     return out
 
 

@@ -3,9 +3,10 @@ header row, into float64.
 
 Equal work on every side: the same file, every one of its seven columns parsed and checked, float64 out.
 
-* ``read_imu_csv`` — ``fogbook.data.read_imu_csv`` (the whole table in memory; numpy's C parser through
-  ``fogbook._textread``), against ``np.loadtxt`` and pandas' C reader (``pd.read_csv(...).to_numpy()``) as
-  PEERS (``read_imu_csv`` and ``read_imu_csv_vs_pandas`` are the same fogbook workload);
+* ``read_imu_csv`` — ``fogbook.data.read_imu_csv`` (the whole table in memory, parsed by
+  ``fogbook._textread``: pandas' C reader when pandas is installed, as here, else ``np.loadtxt``), against
+  ``np.loadtxt`` and pandas' C reader (``pd.read_csv(...).to_numpy()``) as PEERS; ``..._numpy_engine`` the
+  same with ``_textread.ENGINE = "numpy"``, what a core install without pandas runs;
 * ``text_to_columns`` — the streaming reader ``fogbook analyse`` uses (memory: one block of a few MB, the
   table written to a raw float64 file), against ``np.loadtxt`` (which holds the whole file);
 * ``line_by_line`` — the line-by-line reader a malformed file falls back to (what every file went through
@@ -53,16 +54,26 @@ def SETUP() -> None:
     _csv()
 
 
-def read_imu_csv() -> None:
+def _engine(name: str):
+    from fogbook import _textread
+
+    _textread.ENGINE = name
+
+
+def read_imu_csv(engine: str = "auto") -> None:
     from fogbook.data import read_imu_csv as read
 
+    _engine(engine)
     read(_csv(), fs=FS)
+    _engine("auto")
 
 
-def text_to_columns() -> None:
+def text_to_columns(engine: str = "auto") -> None:
     from fogbook.data import text_to_columns as stream
 
+    _engine(engine)
     stream(_csv(), _dir() / "columns.f64", delimiter=",")
+    _engine("auto")
 
 
 def line_by_line() -> None:
@@ -85,9 +96,11 @@ def _pandas() -> None:
 
 
 BENCHMARKS = {"read_imu_csv": read_imu_csv, "read_imu_csv_vs_pandas": read_imu_csv,
-              "text_to_columns": text_to_columns, "line_by_line": line_by_line}
-PEERS = {"read_imu_csv": _loadtxt, "read_imu_csv_vs_pandas": _pandas, "text_to_columns": _loadtxt,
-         "line_by_line": _loadtxt}
+              "read_imu_csv_numpy_engine": lambda: read_imu_csv("numpy"),
+              "text_to_columns": text_to_columns, "text_to_columns_numpy_engine": lambda: text_to_columns("numpy"),
+              "line_by_line": line_by_line}
+PEERS = {"read_imu_csv": _loadtxt, "read_imu_csv_vs_pandas": _pandas, "read_imu_csv_numpy_engine": _loadtxt,
+         "text_to_columns": _loadtxt, "text_to_columns_numpy_engine": _loadtxt, "line_by_line": _loadtxt}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -98,11 +111,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args(argv)
     path = _csv()
-    workloads = {"fogbook read_imu_csv": read_imu_csv, "fogbook text_to_columns (streaming)": text_to_columns,
+    workloads = {"fogbook read_imu_csv, numpy engine": lambda: read_imu_csv("numpy"),
+                 "fogbook text_to_columns (streaming), numpy engine": lambda: text_to_columns("numpy"),
                  "fogbook line-by-line reader": line_by_line, "np.loadtxt": _loadtxt}
     try:
         import pandas  # noqa: F401
-        workloads["pandas read_csv (C engine)"] = _pandas
+        workloads |= {"fogbook read_imu_csv, pandas engine": lambda: read_imu_csv("pandas"),
+                      "fogbook text_to_columns (streaming), pandas engine": lambda: text_to_columns("pandas"),
+                      "pandas read_csv (C engine)": _pandas}
     except ImportError:
         pass
     before = machine()
@@ -121,7 +137,7 @@ def main(argv: list[str] | None = None) -> int:
     for n in workloads:
         cpu = summary(cpus[n])
         results[n] = {"wall": summary(walls[n]), "cpu": cpu, "cpu_vs_np_loadtxt": round(cpu["median_s"] / ref, 2)}
-        print(f"{n:38s} wall {results[n]['wall']['median_s']:6.2f} s   cpu {cpu['median_s']:6.2f} s   "
+        print(f"{n:52s} wall {results[n]['wall']['median_s']:6.2f} s   cpu {cpu['median_s']:6.2f} s   "
               f"cpu / np.loadtxt {results[n]['cpu_vs_np_loadtxt']:.2f}")
     out = write("data", "reading a 69 MB CSV (1e6 rows x 7 columns) into float64: same file, all columns",
                 results, before)

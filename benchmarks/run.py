@@ -27,7 +27,8 @@ fogbook, peer, ...), and its ratio is the median of the per-pair ratios, so that
 whose speed drifts (other work on it) moves both sides of a pair alike. The table shows the
 median time per call and the ratio fogbook / peer (below 1: fogbook is faster).
 
-Every run writes ``benchmarks/results/<topic>.json`` for each module it timed (``--results DIR``
+Every run writes ``benchmarks/results/<topic>.json`` for each module it timed (``<topic>.runner.json``
+when a benchmark that times whole processes keeps its own ``<topic>.json`` there; ``--results DIR``
 elsewhere, ``--no-results`` not at all): per workload the date, the machine (CPU, cores, load,
 Python, numpy and peer versions), repeats, loop count, every repeat's time, the medians and the
 paired ratios. Workloads not run this time keep their earlier entries (each carries its own
@@ -293,6 +294,17 @@ def machine() -> dict:
             "platform": platform.platform(), "python": platform.python_version(), "versions": versions}
 
 
+def _rounded(x):
+    """Floats (also inside lists and dicts) to 6 significant digits: the results files stay small."""
+    if isinstance(x, float):
+        return float(f"{x:.6g}")
+    if isinstance(x, list):
+        return [_rounded(v) for v in x]
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    return x
+
+
 def _entry(row: Row, when: str, where: dict, repeat: int, min_time: float) -> dict:
     def timing(t: Timing) -> dict:
         return asdict(t) | {"cpu_median": t.cpu_median}
@@ -313,17 +325,35 @@ def _entry(row: Row, when: str, where: dict, repeat: int, min_time: float) -> di
             entry["cpu_ratio_fogbook_over_peer"] = cpu
             entry["cpu_speedup_peer_over_fogbook"] = 1.0 / cpu
             entry["cpu_pair_ratios"] = row.cpu_pair_ratios
-    return entry
+    return _rounded(entry)
 
 
-def write_results(rows: list[Row], repeat: int, min_time: float, folder: Path = RESULTS) -> list[Path]:
-    """Merge this run's rows into ``folder/<module>.json`` (one file per module); returns the files."""
+WRITTEN_BY = "python benchmarks/run.py"
+
+
+def results_path(module: str, folder: Path = RESULTS) -> Path:
+    """``folder/<module>.json``, or ``folder/<module>.runner.json`` when the former was written by something
+    else (a benchmark that times whole processes and keeps its own file there): never overwrite it."""
+    path = folder / f"{module}.json"
+    try:
+        if json.loads(path.read_text(encoding="utf-8")).get("written_by") != WRITTEN_BY:
+            return folder / f"{module}.runner.json"
+    except (OSError, ValueError, AttributeError):
+        pass
+    return path
+
+
+def write_results(rows: list[Row], repeat: int, min_time: float, folder: Path = RESULTS,
+                  before: dict | None = None) -> list[Path]:
+    """Merge this run's rows into ``folder/<module>.json`` (one file per module, see :func:`results_path`);
+    returns the files."""
     folder.mkdir(parents=True, exist_ok=True)
     when = datetime.datetime.now(datetime.timezone.utc).replace(microsecond=0).isoformat()
-    where = machine()
+    where = machine() if before is None else before | {
+        "load_average_after": machine()["load_average_1_5_15min"]}   # before: machine() taken before the runs
     written = []
     for module in dict.fromkeys(r.module for r in rows):
-        path = folder / f"{module}.json"
+        path = results_path(module, folder)
         try:
             old = json.loads(path.read_text(encoding="utf-8"))
             workloads = dict(old.get("workloads", {}))
@@ -332,7 +362,7 @@ def write_results(rows: list[Row], repeat: int, min_time: float, folder: Path = 
         for r in rows:
             if r.module == module:
                 workloads[r.name] = _entry(r, when, where, repeat, min_time)
-        doc = {"module": f"benchmarks/bench_{module}.py", "written_by": "python benchmarks/run.py",
+        doc = {"module": f"benchmarks/bench_{module}.py", "written_by": WRITTEN_BY,
                "updated": when,
                "units": ("seconds per call (wall clock; cpu_*: this process's CPU time); ratio = fogbook / peer "
                          "(< 1: fogbook faster), the median of alternating pairs when paired"),
@@ -364,6 +394,7 @@ def main(argv: list[str] | None = None) -> int:
     if not paths:
         print(f"no bench_*.py modules in {args.dir}", file=sys.stderr)
         return 2
+    before = machine()
     rows = run(paths, args.only, args.repeat, args.min_time)
     if not rows:
         why = f"--only {' '.join(args.only)} matched nothing, or " if args.only else ""
@@ -375,7 +406,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps([asdict(r) | {"ratio": r.ratio} for r in rows], indent=1))
     if not args.no_results:
-        for path in write_results(rows, args.repeat, args.min_time, args.results):
+        for path in write_results(rows, args.repeat, args.min_time, args.results, before):
             print(f"results: {path}")
     return 1 if any(r.ours.median is None and r.ours.problem.startswith("error") for r in rows) else 0
 

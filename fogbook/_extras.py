@@ -5,10 +5,12 @@ only: numpy, scipy, matplotlib, filterpy, control and anyascii. The rest is opti
 groups are declared in ``pyproject.toml``; ``environment.md`` says why each package is there):
 
 * ``notebooks``: the notebook stack (JupyterLab, ipywidgets, nbclient, nbformat, nbconvert, ipykernel,
-  nbval, jupyter-server-mathjax): the sliders, ``fogbook reproduce``, notebook tools and course tools.
-  The README's two quick-start commands install it.
+  jupyter-server-mathjax, mistune): the sliders, ``fogbook reproduce``, notebook tools and course tools.
+  The README's two quick-start commands install it, with ``test`` (pytest, nbval, the reference libraries).
 * ``rosbag``: ``rosbags``, to read IMU topics of ROS 1 / ROS 2 bags (:mod:`fogbook.formats`).
 * ``hdf5``: ``h5py``, to read MATLAB v7.3 ``.mat`` files (older ``.mat`` files need scipy only).
+* ``fastcsv``: ``pandas``, whose C reader parses large text records several times faster than numpy's
+  (``benchmarks/results/data.json``; :mod:`fogbook._textread` uses it when it is there; nothing needs it).
 
 A module or function that needs an extra checks for it and raises :class:`MissingExtraError`, an
 ``ImportError`` whose message names the extra and the command that installs it.
@@ -26,6 +28,7 @@ EXTRAS = {
     "notebooks": "the notebook stack (sliders, fogbook reproduce, notebook and course tools)",
     "rosbag": "reading ROS bags (rosbags)",
     "hdf5": "reading MATLAB v7.3 .mat files (h5py)",
+    "fastcsv": "reading large text records about four times faster (pandas' C reader)",
 }
 
 

@@ -43,3 +43,23 @@ def check_seeds(seeds, name: str = "seeds", n: int | None = None) -> tuple[int, 
     if n is not None and arr.size != n:
         raise ValueError(f"{name} needs one seed per run: {n} runs, {arr.size} seeds")
     return tuple(int(s) for s in arr)
+
+
+def run_generators(rng_=None, n_runs: int | None = None, seeds=None, *, what: str = "the study"
+                   ) -> tuple[int, list[np.random.Generator], tuple[int, ...] | None]:
+    """``(n_runs, generators, seeds)`` for a Monte Carlo study of independent runs.
+
+    With ``seeds`` run k draws from its own generator seeded ``seeds[k]`` (``n_runs``, when given, must equal
+    ``len(seeds)``); otherwise ``n_runs`` runs share the one generator ``rng_``, drawing in turn.
+    """
+    if seeds is not None:
+        if n_runs is not None:
+            if isinstance(n_runs, bool) or not isinstance(n_runs, numbers.Integral) or n_runs < 2:
+                raise ValueError(f"n_runs must be a whole number >= 2, got {n_runs!r}")
+        seeds = check_seeds(seeds, "seeds", None if n_runs is None else int(n_runs))
+        return len(seeds), [rng(s) for s in seeds], seeds
+    if n_runs is None:
+        raise ValueError(f"{what} needs n_runs or seeds")
+    if isinstance(n_runs, bool) or not isinstance(n_runs, numbers.Integral) or n_runs < 2:
+        raise ValueError(f"n_runs must be a whole number >= 2, got {n_runs!r}")
+    return int(n_runs), [rng(rng_)] * int(n_runs), None

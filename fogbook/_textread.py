@@ -14,21 +14,34 @@ strict for. :func:`iter_rows` does so block by block; :func:`read_rows` falls ba
 are split and skipped as ``fogbook.data`` does (universal newlines; blank lines and lines starting with
 ``#``), so a line has the same number on both paths. ``benchmarks/bench_data.py`` measures it against
 ``np.loadtxt`` and pandas on the same file.
+
+When pandas is installed (the optional ``fastcsv`` extra; the test suite has it through statsmodels), its C
+reader does the same work several times faster than ``np.loadtxt`` (the figures for the benchmark's 69 MB
+file are in ``benchmarks/results/data.json``): it is used for texts of :data:`PANDAS_BYTES` or more (below
+that, importing pandas costs more than it saves) or when pandas is imported already. It is held to the same
+contract (quotes, comments and missing values are not interpreted: a value Python's ``float`` would not
+read is not read, and goes line by line). :data:`ENGINE` chooses: "auto", "numpy" or "pandas".
 """
 from __future__ import annotations
 
+import csv
 import io
 import os
+import sys
 import warnings
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
 import numpy as np
 
-__all__ = ["read_rows", "iter_rows", "BLOCK_CHARS"]
+__all__ = ["read_rows", "iter_rows", "BLOCK_CHARS", "ENGINE", "PANDAS_BYTES"]
 
 #: characters per block of :func:`iter_rows` (about 60 000 rows of a 7-column IMU table)
 BLOCK_CHARS = 1 << 22
+#: "auto" (pandas for large texts when it is installed, else numpy), "numpy" or "pandas"
+ENGINE = "auto"
+#: a text at least this long is parsed by pandas when ENGINE is "auto" (and pandas is installed)
+PANDAS_BYTES = 48 << 20
 
 #: parse_rows(lines, line_numbers) -> the rows' columns ``want`` as a float array, or a ValueError naming a line
 ParseRows = Callable[[list, list], np.ndarray]
@@ -61,15 +74,46 @@ def _first_data_line(path: Path, first_row: str) -> int:
                      "while being read?)")
 
 
-def _loadtxt(source, n_cols: int, delimiter: str | None, want: Sequence[int], **kw) -> np.ndarray | None:
-    """Columns ``want`` of ``np.loadtxt(source)`` when every row has ``n_cols`` finite numbers, else None."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)          # "input contained no data"
-            data = np.loadtxt(source, dtype=np.float64, delimiter=delimiter, comments=None, ndmin=2,
-                              encoding="utf-8", **kw)
-    except ValueError:
+def _pandas(size: int):
+    """The pandas module when it should parse a text of ``size`` characters (see :data:`ENGINE`), else None."""
+    if ENGINE == "numpy" or (ENGINE == "auto" and size < PANDAS_BYTES and "pandas" not in sys.modules):
         return None
+    try:
+        import pandas  # lazy: optional (the `fastcsv` extra), 0.5 s import, only for large texts
+    except ImportError:
+        if ENGINE == "pandas":
+            raise
+        return None
+    return pandas
+
+
+def _read_csv(pd, source, delimiter: str | None) -> np.ndarray | None:
+    """pandas' C reader on ``source`` with nothing interpreted (quotes, comments, missing values), or None."""
+    try:
+        frame = pd.read_csv(source, header=None, sep=r"\s+" if delimiter is None else delimiter, engine="c",
+                            dtype=np.float64, quoting=csv.QUOTE_NONE, na_filter=False, comment=None,
+                            skip_blank_lines=True)
+    except ValueError:              # a value that is not a number, a row of other length, no data (all ValueErrors)
+        return None
+    return frame.to_numpy(dtype=np.float64)
+
+
+def _loadtxt(source, n_cols: int, delimiter: str | None, want: Sequence[int], *, pd=None,
+             **kw) -> np.ndarray | None:
+    """Columns ``want`` of ``np.loadtxt(source)`` (or pandas' reader: ``pd``) when every row has ``n_cols``
+    finite numbers, else None."""
+    if pd is not None:
+        data = _read_csv(pd, source, delimiter)
+        if data is None:
+            return None
+    else:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)          # "input contained no data"
+                data = np.loadtxt(source, dtype=np.float64, delimiter=delimiter, comments=None, ndmin=2,
+                                  encoding="utf-8", **kw)
+        except ValueError:
+            return None
     if data.shape[0] == 0:
         return np.empty((0, len(want)))
     if data.shape[1] != n_cols:
@@ -86,14 +130,14 @@ def _count_lines(text: str) -> int:
 
 
 def _block(text: str, first_lineno: int, n_cols: int, delimiter: str | None, want: Sequence[int], decimal: str,
-           parse_rows: ParseRows) -> np.ndarray:
+           parse_rows: ParseRows, pd=None) -> np.ndarray:
     """The data rows of ``text`` (whole lines): numpy's parser when it takes the text as it stands, else the
     caller's line-by-line reader (which names a malformed line)."""
     if not text.strip():
         return np.empty((0, len(want)))
     if _fast_delimiter(delimiter) and "#" not in text and (decimal == "." or delimiter != ","):
         fast = text if decimal == "." else text.replace(decimal, ".")
-        data = _loadtxt(io.StringIO(fast, newline=None), n_cols, delimiter, want)
+        data = _loadtxt(io.StringIO(fast, newline=None), n_cols, delimiter, want, pd=pd)
         if data is not None:
             return data
     lines, linenos = [], []
@@ -117,6 +161,7 @@ def iter_rows(path: str | os.PathLike, first_row: str, n_cols: int, delimiter: s
     if not first_row:
         return
     start = _first_data_line(p, first_row)
+    pd = _pandas(p.stat().st_size)
     with p.open("r", encoding="utf-8", errors="strict", newline="") as fh:
         for _ in range(start - 1):
             fh.readline()
@@ -132,7 +177,7 @@ def iter_rows(path: str | os.PathLike, first_row: str, n_cols: int, delimiter: s
                     continue
                 text, pending = text[:cut], text[cut:]
             if text:
-                yield _block(text, start, n_cols, delimiter, want, decimal, parse_rows), len(text)
+                yield _block(text, start, n_cols, delimiter, want, decimal, parse_rows, pd), len(text)
                 start += _count_lines(text)
             if not chunk:
                 return
@@ -151,7 +196,14 @@ def read_rows(path: str | os.PathLike, first_row: str, n_cols: int, delimiter: s
         return np.empty((0, len(want)))
     start = _first_data_line(p, first_row)
     if decimal == "." and _fast_delimiter(delimiter):
-        data = _loadtxt(os.fspath(p), n_cols, delimiter, want, skiprows=start - 1)
+        pd = _pandas(p.stat().st_size)
+        if pd is None:
+            data = _loadtxt(os.fspath(p), n_cols, delimiter, want, skiprows=start - 1)
+        else:
+            with p.open("r", encoding="utf-8", errors="strict") as fh:     # universal newlines, as counted
+                for _ in range(start - 1):
+                    fh.readline()
+                data = _loadtxt(fh, n_cols, delimiter, want, pd=pd)
         if data is not None:
             return data
     parts = [rows for rows, _ in iter_rows(p, first_row, n_cols, delimiter, want, decimal, parse_rows)]

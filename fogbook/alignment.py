@@ -53,14 +53,29 @@ traces gravity's cone in inertial space::
     V^in0(t) = [t I + (1 - cos Wt)/W^2 [w x] + (t - sin(Wt)/W)/W^2 [w x]^2] [0, 0, g],
 
 either from two instants (double vector at t1 = split * t, t2 = t) or by a least-squares
-(Wahba, SVD) fit over all instants. The sway is compensated exactly (up to the coning
-algorithm): no assumption of a still base is made.
+(Wahba, SVD) fit over all instants (dV' carries the rotation term dtheta x (dtheta x dV)/6 as
+well as 1/2 dtheta x dV and the sculling terms).
+
+What is compensated (Book §5.4.1). The *angular* motion of the base, of any size, exactly up to
+the coning/sculling algorithm: the gyros carry it. The *linear* motion of the IMU is not: a
+velocity u(t) relative to the Earth (heave, surge, sway, the lever arm between the rotation
+centre and the IMU) adds u^ib0(t) - u(0) to V^ib0(t), a bounded disturbance next to a heading
+signal that grows only as g W cos L t^2 / 2. :func:`inertial_frame_align` has options for it:
+position-level vectors P = integral V (:func:`inertial_gravity_position`), the initial velocity
+estimated with the rotation (``offset``), a low-pass over the sea's periods (``lowpass``) and the
+exact lever-arm term (``lever_arm``, the integral of w' x r + w x (w x r)); a base that drifts
+away (non-periodic motion) is not modelled.
 
 **Fine alignment** (Book §3.2, §5.3): a Kalman filter on the phi-angle error model of
 :mod:`fogbook.ins_errors` (12 states: phi, dv, eps, nabla; position known) with zero-velocity
 measurements, feeding attitude and velocity back after every update. Its steady state is the
 observability limit above (level from the accelerometer bias, heading from the east gyro bias).
-The gyro error is a random constant or a first-order Markov process (Book §3.3).
+The gyro error is a random constant or a first-order Markov process (Book §3.3). On a moving base
+the true velocity is neither zero nor white: :func:`fine_align` takes the lever arm (given, or as
+three states) and a :class:`VelocityDisturbance` (a damped oscillator per axis, six states; its
+sigma and period measured by :func:`estimate_velocity_disturbance`); :func:`fine_align_batch` runs
+many records at once. The hand-over covariance (Book §5.5) is
+:meth:`SelfAlignResult.nav_covariance`.
 """
 from __future__ import annotations
 
@@ -840,9 +855,10 @@ def inertial_frame_align(dtheta, dv, dt, lat, *, h: float = 0.0, n_samples: int 
 
     The history holds the estimate from the data up to each multiple of ``history_step`` from
     ``min_time`` on (the attitude at that time). Raises ``ValueError`` for windows shorter than
-    ``min_time`` (default 30 s: gravity must turn in inertial space; with ``lowpass`` also longer than
-    3 lowpass + 10 s), NaN, lat near a pole, and when the mean of the 1-s mean specific forces is not g
-    within 5 % (dv not in m/s per sample: rates, g units); warns when the gyros and the accelerometers
+    ``min_time`` (default 30 s: gravity must turn in inertial space; with ``lowpass`` the history starts
+    once 10 s of filtered data exist, and a window shorter than 3 lowpass + 10 s raises), NaN, lat near a
+    pole, and when the mean of the 1-s mean specific forces is not g within 5 % (dv not in m/s per sample:
+    rates, g units); warns when the gyros and the accelerometers
     disagree on the tilt by more than 10 x, or a still base turns at more than 3 x Earth rate
     horizontally (dtheta in degrees reads 57.3 x, rates given as increments 1/dt x).
     """
@@ -882,12 +898,12 @@ def inertial_frame_align(dtheta, dv, dt, lat, *, h: float = 0.0, n_samples: int 
         C_hist = C_in_n @ A @ C_b[ends]
         return AlignResult(f"inertial-frame ({fit})", C_hist[-1], t_nodes[ends], euler_from_dcm(C_hist), t_nodes[-1])
     if r is not None:
-        w0r = np.cross(_node_rates(dtheta, dt, n, 1 if m < 1 else m)[0], r)
+        wr = np.cross(_node_rates(dtheta, dt, n, m), r)                      # w x r at the nodes (body axes)
+        w0r = wr[0]
     if observation == "velocity":
         Y_n = inertial_gravity_velocity(t_nodes, lat, h)
         Y_b = V_b
         if r is not None:
-            wr = np.cross(_node_rates(dtheta, dt, n, m), r)
             Y_b = Y_b - np.einsum("kij,kj->ki", C_b, wr) + w0r
         degree = 0
     else:
@@ -901,9 +917,11 @@ def inertial_frame_align(dtheta, dv, dt, lat, *, h: float = 0.0, n_samples: int 
     if lowpass is not None:
         k = max(1, int(round(check_positive(lowpass, "lowpass") / T)))
         lag = 3 * (k - 1)
-        if ends[0] - lag < max(4, int(round(10.0 / T))):
-            raise ValueError(f"lowpass = {lowpass:g} s uses up {lag * T:.1f} s of the window; the first attitude "
-                             f"(t = {ends[0] * T:.1f} s) needs at least 10 s more: raise min_time or shorten lowpass")
+        keep = ends - lag >= max(4, int(round(10.0 / T)))          # 10 s of filtered data at least
+        if not np.any(keep):
+            raise ValueError(f"lowpass = {lowpass:g} s uses up {lag * T:.1f} s of the {m * T:.1f}-s window, which "
+                             "leaves less than 10 s of filtered data: give a longer record or shorten lowpass")
+        ends, C_in_n = ends[keep], C_in_n[keep]                   # history only where the filter has data
         Y_n, Y_b, t_f = _lowpass3(Y_n, k), _lowpass3(Y_b, k), _lowpass3(t_nodes[:, None], k)[:, 0]
     A = np.empty((ends.size, 3, 3))
     for i, e in enumerate(ends):
@@ -1388,7 +1406,8 @@ def self_align(dtheta, dv, dt, lat, *, duration: float | None = None, coarse: st
                          f"{coarse_time:g}-s coarse stage: lengthen duration or shorten coarse_time")
     th, v = dtheta[:Nc], dv[:Nc]
     if coarse_options is not None and coarse != "inertial":
-        raise ValueError(f"coarse_options are options of inertial_frame_align: they need coarse='inertial', got {coarse!r}")
+        raise ValueError(f"coarse_options are options of inertial_frame_align: they need coarse='inertial', "
+                         f"got {coarse!r}")
     if isinstance(disturbance, str) and disturbance != "estimate":
         raise ValueError(f"disturbance must be a VelocityDisturbance, 'estimate' or None, got {disturbance!r}")
     if coarse == "inertial":

@@ -274,6 +274,14 @@ def _hint(line: str, delimiter: str | None, decimal: str, names, idx) -> str:
     return ("; hint: " + "; ".join(hints)) if hints else ""
 
 
+def _every_row_has(lines: list[str], n_cols: int, delimiter: str | None) -> bool:
+    """True when every line has ``n_cols`` cells (a surplus on one row and a shortfall on another would
+    otherwise cancel in the token count and shift the data silently)."""
+    if delimiter:
+        return all(ln.count(delimiter) == n_cols - 1 for ln in lines)
+    return all(len(ln.split()) == n_cols for ln in lines)
+
+
 def _parse_rows(lines: list[str], linenos: list[int], n_cols: int, delimiter: str | None, name: str,
                 idx: Sequence[int] | None = None, decimal: str = ".", names: Sequence[str] = ()) -> np.ndarray:
     """Rows of ``n_cols`` cells, columns ``idx`` (default all) as numbers; a malformed line raises
@@ -288,8 +296,7 @@ def _parse_rows(lines: list[str], linenos: list[int], n_cols: int, delimiter: st
         values = np.array(tokens, dtype=float)
     except ValueError:
         values = None
-    if values is not None and values.size == n_cols * len(lines) and all(
-            len(_split(ln, delimiter)) == n_cols for ln in lines[:1] + lines[-1:]):
+    if values is not None and values.size == n_cols * len(lines) and _every_row_has(lines, n_cols, delimiter):
         data = values.reshape(len(lines), n_cols)[:, idx]
         if np.all(np.isfinite(data)):
             return data
@@ -556,29 +563,43 @@ def read_imu_csv(path: str | os.PathLike, fs: float | None = None, kind: str = "
         raise ValueError(f"CSV file {p.name}: needs at least 2 data rows, got {table.shape[0]}")
     col = {k: table[:, j] for j, k in enumerate(want)}
     t_idx = t_named if t_named is not None else time_column(names, time, col.get(0))
+    return columns_record(names, col, idx, t_idx, fs=fs, kind=kind, unit=unit, units=units, scale=scale,
+                          columns=columns, source=f"CSV file {p.name}")
+
+
+def _fs_from_time(t: np.ndarray, name: str) -> float:
+    """Sampling rate from a time column (s): the mean of the regular steps (gaps and repeats left out)."""
+    d = np.diff(t)
+    med = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
+    normal = (d > 0) & (d <= 1.5 * med)
+    if not np.any(normal):
+        raise ValueError(f"fs: the time column {name!r} does not increase; give fs")
+    return 1.0 / float(np.mean(d[normal]))
+
+
+def columns_record(names: Sequence[str], col: dict[int, np.ndarray], idx: Sequence[int], t_idx: int | None, *,
+                   fs: float | None, kind: str, unit: str | None, units, scale: float, columns, source: str,
+                   fs_declared: float | None = None) -> CsvRecord:
+    """The record of parsed columns ``col`` (index -> samples) of a table named ``names``: the time column
+    ``t_idx`` (in s) gives ``fs`` when it is None, each sensor column is converted to SI by its declared
+    unit (per column or per kind, :func:`resolve_units`) times ``scale`` (and ``fs`` for increments).
+    Shared by :func:`read_imu_csv` and the readers of :mod:`fogbook.formats`, so one table gives one record
+    whatever file holds it. ``fs_declared``: a rate the file itself declares, kept for the record check."""
     t = None
     if t_idx is not None:
         t = col[t_idx] * _time_scale(names[t_idx])
-        if fs is None:
-            d = np.diff(t)
-            med = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
-            normal = (d > 0) & (d <= 1.5 * med)
-            if not np.any(normal):
-                raise ValueError(f"fs: the time column {names[t_idx]!r} does not increase; give fs")
-            fs_used = 1.0 / float(np.mean(d[normal]))
-        else:
-            fs_used = fs
+        fs_used = _fs_from_time(t, names[t_idx]) if fs is None else fs
     elif fs is None:
-        raise ValueError(f"fs: give the sampling rate (Hz); CSV file {p.name} has no time column to take it from "
+        raise ValueError(f"fs: give the sampling rate (Hz); {source} has no time column to take it from "
                          f"(columns {list(names)})")
     else:
         fs_used = fs
     data_idx = [k for k in idx if k != t_idx] if columns is None else list(idx)
     sensor_idx = [k for k in data_idx if k != t_idx]
-    declared = resolve_units(names, sensor_idx, unit, units)
-    dec_of = dict(zip(sensor_idx, declared))
+    dec_of = dict(zip(sensor_idx, resolve_units(names, sensor_idx, unit, units)))
     factor = scale * (fs_used if kind == "increment" else 1.0)
-    out = np.empty((table.shape[0], len(data_idx)))
+    n = len(next(iter(col.values())))
+    out = np.empty((n, len(data_idx)))
     si_units, kinds, dec_units = [], [], []
     for j, k in enumerate(data_idx):
         if k == t_idx:
@@ -597,7 +618,8 @@ def read_imu_csv(path: str | os.PathLike, fs: float | None = None, kind: str = "
     common = sensor_si.pop() if len(sensor_si) == 1 else None
     return CsvRecord(rates=out, fs=fs_used, names=tuple(names[k] for k in data_idx), unit=common, t=t,
                      units=tuple(si_units), kinds=tuple(kinds), declared_units=tuple(dec_units),
-                     time_name=None if t_idx is None else names[t_idx], fs_declared=fs)
+                     time_name=None if t_idx is None else names[t_idx],
+                     fs_declared=fs if fs is not None else fs_declared)
 
 
 # ----------------------------------------------------------------------------- long records on disk

@@ -4,7 +4,8 @@ Contents, by book section:
 
 * §6.2 accelerated-stress data: :func:`reject_outliers` (Pauta 3-sigma, Grubbs, Chauvenet
   criteria) and :func:`adaptive_fusion` (weighted adaptive fusion with inverse-variance,
-  minimum-variance weights).
+  minimum-variance weights; the noise variances from each record alone or from the
+  cross-covariances between the records, :func:`record_variances`).
 * §6.3 grey prediction: :func:`gm11` (GM(1,1) with its accuracy grades), its improvements —
   background value (an optimised weight, :func:`optimal_background`), the discrete grey model
   :func:`dgm11` (unbiased for exponential data),

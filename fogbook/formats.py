@@ -33,8 +33,7 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from ._extras import import_optional
-from .data import CsvRecord, _select, resolve_units, si_unit_of, time_column, time_scale
-from .units import UNITS
+from .data import CsvRecord, _select, columns_record, time_column
 from .validate import check_choice, check_positive
 
 __all__ = ["FORMATS", "read_mat_imu", "mat_variables", "read_rosbag_imu", "rosbag_imu_topics", "table_record",
@@ -52,17 +51,6 @@ _DT_NAMES = ("dt", "Ts", "ts", "sample_time")
 
 
 # ----------------------------------------------------------------------------- a table as a record
-def _fs_from_time(t: np.ndarray, name: str) -> float:
-    """The sampling rate the time stamps give: 1 / mean of the regular intervals (those > 0 and at most 1.5
-    median intervals), as :func:`fogbook.data.read_imu_csv` takes it."""
-    d = np.diff(t)
-    med = float(np.median(d[d > 0])) if np.any(d > 0) else 0.0
-    normal = (d > 0) & (d <= 1.5 * med)
-    if not np.any(normal):
-        raise ValueError(f"fs: the time column {name!r} does not increase; give fs")
-    return 1.0 / float(np.mean(d[normal]))
-
-
 def table_record(names: Sequence[str], table: np.ndarray, *, fs: float | None = None, kind: str = "rate",
                  unit: str | None = None, units=None, scale: float = 1.0, columns=None, time="auto",
                  source: str = "table", fs_declared: float | None = None) -> CsvRecord:
@@ -88,40 +76,9 @@ def table_record(names: Sequence[str], table: np.ndarray, *, fs: float | None = 
         raise ValueError(f"{source}: NaN or inf in column {names[col]!r} at sample {row}")
     idx = _select(names, columns)
     t_idx = time_column(names, time, table[:, 0] if time == "auto" else None)
-    t = None
-    if t_idx is not None:
-        t = table[:, t_idx] * time_scale(names[t_idx])
-        fs_used = _fs_from_time(t, names[t_idx]) if fs is None else fs
-    elif fs is None:
-        raise ValueError(f"fs: give the sampling rate (Hz); {source} has no time column to take it from "
-                         f"(columns {list(names)})")
-    else:
-        fs_used = fs
-    data_idx = [k for k in idx if k != t_idx] if columns is None else list(idx)
-    sensor_idx = [k for k in data_idx if k != t_idx]
-    dec_of = dict(zip(sensor_idx, resolve_units(names, sensor_idx, unit, units)))
-    factor = scale * (fs_used if kind == "increment" else 1.0)
-    out = np.empty((table.shape[0], len(data_idx)))
-    si_units, kinds, dec_units = [], [], []
-    for j, k in enumerate(data_idx):
-        if k == t_idx:
-            out[:, j] = t
-            si_units.append("s")
-            kinds.append("time")
-            dec_units.append("s")
-            continue
-        u = dec_of[k]
-        si = None if u is None else si_unit_of(u)
-        out[:, j] = table[:, k] * (factor * (UNITS[u] if u is not None else 1.0))
-        si_units.append(si)
-        kinds.append(None if si is None else ("gyro" if si == "rad/s" else "accel"))
-        dec_units.append(u)
-    sensor_si = {u for u, kd in zip(si_units, kinds) if kd != "time"}
-    common = sensor_si.pop() if len(sensor_si) == 1 else None
-    return CsvRecord(rates=out, fs=fs_used, names=tuple(names[k] for k in data_idx), unit=common, t=t,
-                     units=tuple(si_units), kinds=tuple(kinds), declared_units=tuple(dec_units),
-                     time_name=None if t_idx is None else names[t_idx],
-                     fs_declared=fs if fs is not None else fs_declared)
+    col = {k: table[:, k] for k in range(table.shape[1])}
+    return columns_record(names, col, idx, t_idx, fs=fs, kind=kind, unit=unit, units=units, scale=scale,
+                          columns=columns, source=source, fs_declared=fs_declared)
 
 
 # ----------------------------------------------------------------------------- MATLAB .mat

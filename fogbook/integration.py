@@ -17,6 +17,12 @@ back at once (closed loop) and the error state is reset to zero::
     Markov error model the compensation then decays as exp(-dt/T_c) between fixes, as the error does)
 
 so the INS errors stay small and the linear error model stays valid however long the run.
+
+Open loop, large errors (Book §6.4.1, the filters of §6.5.3): :func:`open_loop_batch` leaves R INS solutions
+free-running and estimates their errors from the GNSS differences, all runs at once — a linear Kalman filter on
+the linear model, or the CDKF / strong-tracking CDKF (:func:`fogbook.filters.run_cdkf_batch`) on the nonlinear
+phi-angle model of :func:`nonlinear_error_transition`, whose (I - exp([phi x])) f_n term the linear model only
+approximates to first order.
 """
 from __future__ import annotations
 

@@ -49,8 +49,8 @@ scheme is solved by fixed-point (Picard) iteration with vectorised cumulative su
 (:func:`_solve_block`). The first pass takes the frame terms of the block's constant start in
 closed form (:func:`_start_terms`), the next ones in full at the iterate (:func:`_frame_terms`,
 the frame rotation summed to third order by :func:`_frame_rotation`) while it moves by more than
-1 mm/s or 1e-9 rad from the reference, and corrected linearly (:func:`_linear_update`) after
-that. Within a pass the vertical velocity and height are solved together exactly for gravity
+1 mm/s (horizontal velocity) or 1e-9 rad (latitude) from the reference, and corrected linearly
+(:func:`_linear_update`) after that. Within a pass the vertical velocity and height are solved together exactly for gravity
 linear in height (the free-air coupling, :func:`_vertical_weights`) and then the east and north
 velocities one after the other (Gauss-Seidel: each Coriolis term uses the components already
 updated), so that the strongest couplings of a block do not slow the iteration; what is left
@@ -65,7 +65,8 @@ Earth model without the input checks of :mod:`fogbook.earth` (``pos0`` is valida
 and < 1e-7 m (tests/test_strapdown.py).
 
 Speed: ``benchmarks/bench_strapdown.py`` times :func:`navigate` against a peer library at equal
-cycles; the figures are in the results file it writes, ``benchmarks/results/strapdown.json``.
+cycles; the figures are in the results file ``python benchmarks/run.py --only strapdown`` writes,
+``benchmarks/results/strapdown.json`` (machine, date, repeats, medians, paired ratios).
 """
 from __future__ import annotations
 
@@ -249,15 +250,22 @@ def _chunked_prefix(phi, chunk: int) -> tuple:
     return inner, before
 
 
-def _chunk_nodes(inner, before, H, r0: int, r1: int, chunk: int) -> list:
-    """H ⊗ before[i] ⊗ inner[j, i] for the cycles r0..r1-1 in order (components (..., r1 - r0)): with
-    H = A* of the attitude A after cycle r0 - 1 (relative to the start) times the current attitude,
-    the attitude after each cycle of the block carried from the block start."""
+def _chunk_nodes(inner, before, H, r0: int, r1: int, chunk: int, first) -> list:
+    """``first`` followed by H ⊗ before[i] ⊗ inner[j, i] for the cycles r0..r1-1 in order (components
+    (..., r1 - r0 + 1)): with H = A* of the attitude A after cycle r0 - 1 (relative to the start) times
+    the current attitude ``first``, the attitude at the block start and after each of its cycles."""
     i0, i1 = r0 // chunk, (r1 - 1) // chunk + 1
     Y = _qmul(H, [b[..., i0:i1] for b in before])
     X = _qmul([y[..., None, :] for y in Y], [c[..., :, i0:i1] for c in inner])
     lead = X[0].shape[:-2]
-    return [np.swapaxes(x, -1, -2).reshape(lead + (-1,))[..., r0 - i0 * chunk:r1 - i0 * chunk] for x in X]
+    out = []
+    for f, x in zip(first, X):
+        o = np.empty(lead + (r1 - r0 + 1,))
+        o[..., :1] = f
+        nodes = np.swapaxes(x, -1, -2).reshape(lead + (-1,))   # (a copy: the chunks back in cycle order)
+        o[..., 1:] = nodes[..., r0 - i0 * chunk:r1 - i0 * chunk]
+        out.append(o)
+    return out
 
 
 def _chunk_node(inner, before, r: int, chunk: int) -> list:
@@ -275,8 +283,9 @@ def _normalized(q: list) -> list:
 _SERIES_A2 = 1e-4     # |phi| below 0.01 rad: cos(|phi|/2) and sin(|phi|/2)/|phi| by their series
 
 
-def _quat_from_rotvec(phi) -> list:
-    """Components of q(phi) = [cos(|phi|/2), sin(|phi|/2) phi/|phi|] from components (x, y, z) of phi.
+def _quat_from_rotvec(phi, inverse: bool = False) -> list:
+    """Components of q(phi) = [cos(|phi|/2), sin(|phi|/2) phi/|phi|] from components (x, y, z) of phi
+    (of its conjugate q(phi)* = q(-phi) when ``inverse``).
 
     When every |phi| < 0.01 rad (a navigation cycle's rotation, or a 60 s block's frame rotation) the two
     functions are evaluated by their series in u = |phi|^2/4 to u^3; the first omitted term is below
@@ -286,20 +295,30 @@ def _quat_from_rotvec(phi) -> list:
     if a2.size and np.max(a2) < _SERIES_A2:
         u = 0.25 * a2
         cos = 1.0 - u * (0.5 - u * (1.0 / 24.0 - u * (1.0 / 720.0)))
-        half = 0.5 - u * (1.0 / 12.0 - u * (1.0 / 240.0 - u * (1.0 / 10080.0)))
+        half = (u * (1.0 / 12.0 - u * (1.0 / 240.0 - u * (1.0 / 10080.0))) - 0.5 if inverse else
+                0.5 - u * (1.0 / 12.0 - u * (1.0 / 240.0 - u * (1.0 / 10080.0))))
         return [cos, half * phi[0], half * phi[1], half * phi[2]]
     a = np.sqrt(a2)
     small = a2 < 1e-8
     half = np.where(small, 0.5 - a2 / 48.0, np.sin(0.5 * a) / np.where(small, 1.0, a))
+    if inverse:
+        half = -half
     return [np.cos(0.5 * a), half * phi[0], half * phi[1], half * phi[2]]
 
 
-def _rotate(q, v) -> tuple:
-    """v' = q ⊗ v ⊗ q* for unit q: v + 2 q0 (u x v) + 2 u x (u x v) (components)."""
+def _rotate(q, v, out=None) -> tuple:
+    """v' = q ⊗ v ⊗ q* for unit q: v + 2 q0 (u x v) + 2 u x (u x v) (components; into the rows of
+    ``out`` when given)."""
     u = q[1:]
     t = [2.0 * c for c in _cross(u, v)]
     c2 = _cross(u, t)
-    return tuple(v[j] + q[0] * t[j] + c2[j] for j in range(3))
+    if out is None:
+        return tuple(v[j] + q[0] * t[j] + c2[j] for j in range(3))
+    for o, tj, vj, cj in zip(out, t, v, c2):
+        np.multiply(q[0], tj, out=o)
+        o += vj
+        o += cj
+    return tuple(out)
 
 
 # ----------------------------------------------------------------------------
@@ -509,10 +528,9 @@ def _start_terms(d, v0, sL0, cL0, h0, T) -> _Frame:
     B = d.shape[-1]
     geo, z = _geometry(v0[:2], sL0, cL0, h0, T)
     s = z[0] * z[0] + z[1] * z[1] + z[2] * z[2]
-    j, j2, k = _counts(B)
-    j2s = j2 * s
-    ja = j * (1.0 - j2s / 6.0)
-    j2b = j2 * (0.5 - j2s / 24.0)
+    j, j2_2, j3_6, j4_24 = _counts(B)
+    ja = j - s * j3_6                     # j a   = j - j^3 s / 6
+    j2b = j2_2 - s * j4_24                # j^2 b = j^2 / 2 - j^4 s / 24
     gam = ja + 0.5 - 0.5 * j2b * s
     dlt = j2b + 0.5 * ja
     dc = _comps(d)
@@ -521,23 +539,30 @@ def _start_terms(d, v0, sL0, cL0, h0, T) -> _Frame:
     dzd = dlt * zd
     mu = 1.0 - dlt * s
     dd = [mu * dc[i] - gam * zxd[i] + dzd * z[i] for i in range(3)]
-    theta = np.empty(d.shape[:-2] + (3, B + 1))
-    for i in range(3):
-        np.multiply(k, z[i], out=theta[..., i, :])
-    fr = _Frame(dd, None, theta, **geo)
+    fr = _Frame(dd, None, None, **geo)      # theta_k = k zeta is formed only if asked for (_theta)
     fr.start = (dc, z, s, ja, j2b, zxd, zd)
     return fr
+
+
+def _theta(fr: _Frame) -> np.ndarray:
+    """The frame's theta, (..., 3, B + 1); for a start reference k zeta, formed here."""
+    if fr.theta is None:
+        z = fr.start[1]
+        k = np.arange(fr.dd[0].shape[-1] + 1, dtype=float)
+        fr.theta = np.stack([k * c for c in z], axis=-2)      # each c is (..., 1)
+    return fr.theta
 
 
 _COUNTS: dict = {}
 
 
 def _counts(B: int) -> tuple:
-    """j = 0..B-1, j^2 and k = 0..B as floats (kept for the block length last asked for)."""
+    """j, j^2 / 2, j^3 / 6 and j^4 / 24 for j = 0..B-1 as floats (kept for the block length last asked for)."""
     if B not in _COUNTS:
         _COUNTS.clear()
-        j = np.arange(B + 1, dtype=float)
-        _COUNTS[B] = (j[:-1], j[:-1] * j[:-1], j)
+        j = np.arange(B, dtype=float)
+        j2 = j * j
+        _COUNTS[B] = (j, 0.5 * j2, j2 * j / 6.0, j2 * j2 / 24.0)
     return _COUNTS[B]
 
 
@@ -759,7 +784,7 @@ def _solve_block(d, v0, p0, T, fixed):
                       "convergence; use a shorter block_time", RuntimeWarning, stacklevel=3)
     L = L0 + np.cumsum(vm[1] / (fr.R_M + hm), axis=-1) * T
     lon = lon0 + np.cumsum(vm[0] / ((fr.R_N + hm) * fr.cL), axis=-1) * T
-    return V, (L, lon, H[..., 1:]), fr.theta if dth is None else fr.theta + dth
+    return V, (L, lon, H[..., 1:]), _theta(fr) if dth is None else _theta(fr) + dth
 
 
 def _mid_latitude(vmN, fr, hm, L0, T):
@@ -845,15 +870,14 @@ def navigate(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str = "incremen
         k1 = min(m, k0 + B)
         # X: body attitude relative to the block-start frame n(k0) at nodes k0..k1 (X_k0 = q_bn(k0))
         H = _qmul(q_start, [A_start[0]] + [-c for c in A_start[1:]])
-        X = [np.concatenate([a, x], axis=-1) for a, x in zip(q_start, _chunk_nodes(inner, before, H, k0, k1, chunk))]
+        X = _chunk_nodes(inner, before, H, k0, k1, chunk, q_start)
         first = k0 - 1 if previous and k0 > 0 else k0      # the previous cycle's samples, for its sculling term
         dV = _cycle_increments(None, dv[..., first * n:k1 * n, :], n, coning, previous, rotvec=False,
                                th4=th4[..., first:k1])[1]
         if first < k0:
             dV = [c[..., 1:] for c in dV]
         d_in = np.empty(lead + (3, k1 - k0))
-        for i, c in enumerate(_rotate([c[..., :-1] for c in X], dV)):
-            d_in[..., i, :] = c
+        _rotate([c[..., :-1] for c in X], dV, out=_comps(d_in))
         V, P, theta = _solve_block(d_in, vk, pk, T, fixed)
         if fixed:
             P = (P[0], P[1], np.broadcast_to(p0[..., 2, None], P[0].shape))
@@ -863,8 +887,7 @@ def navigate(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str = "incremen
             pos[..., k0 + 1:k1 + 1, j] = P[j]
         vk, pk = vel[..., k1, :], pos[..., k1, :]
         # attitude at the block's nodes: q_bn = (Q_n(k0) ⊗ q(theta_k))* ⊗ q_bi = q(theta_k)* ⊗ X
-        qt = _quat_from_rotvec(_comps(theta[..., 1:]))
-        qb = _normalized(_qmul([qt[0]] + [-c for c in qt[1:]], [c[..., 1:] for c in X]))
+        qb = _normalized(_qmul(_quat_from_rotvec(_comps(theta[..., 1:]), inverse=True), [c[..., 1:] for c in X]))
         sign = np.where(qb[0] < 0, -1.0, 1.0)
         for j in range(4):
             np.multiply(qb[j], sign, out=q_bn[..., k0 + 1:k1 + 1, j])

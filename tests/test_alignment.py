@@ -10,6 +10,7 @@ import pytest
 from fogbook import alignment as al
 from fogbook import earth
 from fogbook.data import find_psins_file, read_psins_imu
+from fogbook.ins_errors import STATE, discretize
 from fogbook.rotation import dcm_from_euler, dcm_from_quat, dcm_from_rotvec, skew
 from fogbook.sim import AccelSpec, FogSpec, Imu, driven, moored_ship, Segment, static, turntable, vehicle_sway
 from fogbook.studies.alignment import ship_motion
@@ -534,8 +535,11 @@ def test_robust_options_bad_input():
     tr = _ship6(60.0, 10.0)
     with pytest.raises(ValueError, match="offset"):
         al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, LAT, fit="two-point", offset=True)
-    with pytest.raises(ValueError, match="lowpass"):
-        al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, LAT, fit="wahba", lowpass=15.0)
+    with pytest.raises(ValueError, match="lowpass"):          # 3 x 18 s of filter leave < 10 s of the 60 s
+        al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, LAT, fit="wahba", lowpass=18.0)
+    # a shorter filter leaves the history where it has data: from 10 s after the filter's 3 x 10 s
+    r = al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, LAT, fit="wahba", lowpass=10.0, offset=True)
+    assert r.t[0] >= 40.0 - 1e-9 and r.t[-1] == pytest.approx(60.0)
     with pytest.raises(ValueError, match="observation"):
         al.inertial_frame_align(tr.dtheta, tr.dv, tr.dt, LAT, observation="acceleration")
 
@@ -543,8 +547,6 @@ def test_robust_options_bad_input():
 def test_velocity_disturbance_model_is_stationary():
     """The oscillator's P0 is its stationary covariance: Phi P0 Phi' + Qd = P0 (closed form var p = s^2/w0^2,
     var u = s^2, uncorrelated), and the velocity's variance is sigma^2."""
-    from fogbook.ins_errors import discretize
-
     d = al.VelocityDisturbance(9.0, (0.2, 0.3, 0.4), damping=0.4)
     F, G, Qc, P0 = d.model()
     Phi, Qd = discretize(F, G, Qc, 1.0)
@@ -618,8 +620,6 @@ def test_self_align_moving_base_options_and_hand_over():
     hand-over covariance has the STATE layout with the fine filter's block, and navigate_after_alignment
     can start from the filter's velocity (the IMU moves at the hand-over: within 3 cm/s of the truth,
     measured 5 mm/s; zero velocity would be off by the ship's 0.1-0.5 m/s)."""
-    from fogbook.ins_errors import STATE
-
     tr = _ship6(260.0, 25.0)
     r = al.self_align(tr.dtheta, tr.dv, tr.dt, LAT, duration=240.0, coarse_time=120.0,
                       coarse_options=dict(_ROBUST, history_step=120.0),

@@ -170,3 +170,17 @@ def test_column_files_npy_raw_and_text(tmp_path):
         data.open_raw(tmp_path / "r.bin", 7)
     assert data.sniff_format(tmp_path / "c.npy") == "npy" and data.sniff_format(txt) == "text"
     assert data.sniff_format(data.find_psins_file()) == "psins"
+
+
+def test_a_surplus_and_a_shortfall_in_one_block_name_the_line(tmp_path):
+    """One row with an extra value and another missing one keep the token count right; every row's cell count
+    is checked, so the reader names the first bad line instead of shifting the data silently."""
+    from fogbook.data import read_imu_csv
+
+    rows = ["t_s,gx,gy,gz"] + [f"{k * 0.1:.1f},1.0,2.0,3.0" for k in range(20)]
+    rows[5] = "0.4,1.0,2.0,3.0,9.0"
+    rows[9] = "0.8,1.0,2.0"
+    path = tmp_path / "shifted.csv"
+    path.write_text("\n".join(rows) + "\n")
+    with pytest.raises(ValueError, match="line 6: expected 4 columns, got 5"):
+        read_imu_csv(path, fs=10.0, unit="deg/h", columns=["gx", "gy", "gz"])

@@ -1,7 +1,8 @@
 """The answer keys of the exercises (fogbook.book.exercises), each against a value worked out here by
 hand, independently of the library function that computes the key (test_exercises.py covers the
 closed forms of Sagnac, N/sqrt(tau), 0.664 B, the AR(1) std, 2/3, eps/(W cos L), nabla/g, W cos L and
-the uncompensated coning drift; this file the other fifteen).
+the uncompensated coning drift; this file the others, among them the chapter 5 and 6 derivation items),
+and the rule that chapters 0-7 each have at least two derivation items worked independently here.
 
 Constants are typed from their sources, not imported: WGS-84 a = 6378137 m, f = 1/298.257223563,
 Earth rate 7.292115e-5 rad/s, Somigliana normal gravity (NIMA TR8350.2 eq. 4-1), so a wrong constant
@@ -296,3 +297,119 @@ def test_optimal_dwell_by_hand():
     worked = math.sqrt(3) * (0.005 / 60) / (0.3 / 3600 / 60)
     assert worked == pytest.approx(60 * math.sqrt(3), rel=1e-12, abs=0)
     assert key("ch7.optimal-dwell") == pytest.approx(worked, rel=10 ** (4 / 4000) - 1, abs=0)
+
+
+# ----------------------------------------------------------------------------- chapter 5: dynamic self-alignment
+def test_gravity_cone_angle_by_hand():
+    """In the inertial frame frozen at t1 the up vector turns about the Earth's axis on a circle of radius
+    cos L (its angle to the axis is 90 deg - L), through W dt: chord 2 cos L sin(W dt/2), so
+    theta = 2 arcsin(cos L sin(W dt/2)) (34 deg N, 600 s: 2.078 deg, about cos L W dt); 1e-9. The chord of
+    a small dt is horizontal to first order: checked on the rotated vectors built here by Rodrigues' formula."""
+    lat, dt = 34 * DEG, 600.0
+    worked = 2 * math.asin(math.cos(lat) * math.sin(W_IE * dt / 2))
+    assert key("ch5.gravity-cone-angle") == pytest.approx(worked, rel=1e-9, abs=0)
+    assert worked == pytest.approx(math.cos(lat) * W_IE * dt, rel=1e-4, abs=0)
+    k = np.array([0.0, math.cos(lat), math.sin(lat)])              # Earth axis, ENU at t1
+    u1 = np.array([0.0, 0.0, 1.0])
+    a = W_IE * dt
+    u2 = u1 * math.cos(a) + np.cross(k, u1) * math.sin(a) + k * (k @ u1) * (1 - math.cos(a))
+    assert np.linalg.norm(u2 - u1) == pytest.approx(2 * math.cos(lat) * math.sin(a / 2), rel=1e-12, abs=0)
+    assert (u2 - u1)[0] > 0 and abs((u2 - u1)[2]) < a * np.linalg.norm(u2 - u1)   # up moves east, g west
+
+
+def test_fine_alignment_heading_limit_by_hand():
+    """Steady state of phi_E' = W sinL phi_N - W cosL phi_U - eps_E, dv_E' = -g phi_N + grad_E,
+    dv_N' = g phi_E + grad_N with dv = 0 (34 deg N, eps_E = 0.01 deg/h, grad_E = 200 ug, grad_N = 0),
+    solved as a linear system here, equals the hand result phi_U = grad_E tanL/g - eps_E/(W cosL)
+    (-0.6669 mrad; the east gyro alone would give -0.802 mrad); 1e-9."""
+    lat = 34 * DEG
+    g, s, c = somigliana(lat), math.sin(lat), math.cos(lat)
+    eps, grad = 0.01 * DEG / HOUR, 200e-6 * 9.80665
+    A = np.array([[0.0, W_IE * s, -W_IE * c], [0.0, -g, 0.0], [g, 0.0, 0.0]])
+    phi = np.linalg.solve(A, np.array([eps, -grad, 0.0]))
+    hand = grad * math.tan(lat) / g - eps / (W_IE * c)
+    assert phi[2] == pytest.approx(hand, rel=1e-12, abs=0)
+    assert key("ch5.fine-heading-limit") == pytest.approx(hand, rel=1e-9, abs=0)
+
+
+def test_lever_arm_acceleration_by_hand():
+    """theta = theta_m sin(2 pi t/T): the roll rate peaks at w = theta_m 2 pi/T (10 deg, 8 s: 0.1371 rad/s)
+    as the ship passes upright, where theta'' = 0, so the whole acceleration of the IMU there is the
+    centripetal w^2 r (5 m: 0.09395 m/s^2 = 9.58 mg). Checked against the second difference of the IMU's
+    position r (0, -sin theta, cos theta) at t = 0 (1e-6) and the key (1e-12)."""
+    th_m, T, r = 10 * DEG, 8.0, 5.0
+    w = th_m * 2 * math.pi / T
+    hand = w**2 * r
+
+    def pos(t):
+        th = th_m * math.sin(2 * math.pi * t / T)
+        return r * np.array([0.0, -math.sin(th), math.cos(th)])
+
+    h = 1e-3
+    acc = (pos(h) - 2 * pos(0.0) + pos(-h)) / h**2
+    assert np.linalg.norm(acc) == pytest.approx(hand, rel=1e-6, abs=0)
+    assert key("ch5.lever-arm-acceleration") == pytest.approx(hand, rel=1e-12, abs=0)
+
+
+# ----------------------------------------------------------------------------- chapter 6: fusion, NIS
+def test_fusion_weight_by_hand():
+    """Minimise w^2 s1^2 + (1 - w)^2 s2^2: w = s2^2/(s1^2 + s2^2) = (1/s1^2)/(1/s1^2 + 1/s2^2) = 25/29 for
+    0.02 and 0.05 deg (the unit cancels); checked on the variance itself by a bounded scalar minimiser; 1e-12."""
+    from scipy.optimize import minimize_scalar
+
+    s1, s2 = 0.02, 0.05
+    hand = s2**2 / (s1**2 + s2**2)
+    assert hand == pytest.approx(25 / 29, rel=1e-12, abs=0)
+    best = minimize_scalar(lambda w: w**2 * s1**2 + (1 - w) ** 2 * s2**2, bounds=(0, 1), method="bounded",
+                           options={"xatol": 1e-12}).x
+    assert best == pytest.approx(hand, rel=1e-6, abs=0)
+    assert key("ch6.fusion-weight") == pytest.approx(hand, rel=1e-12, abs=0)
+
+
+def test_nis_mean_std_by_hand():
+    """NIS = z'z of m whitened unit normals: E = m, Var = m (E z^4 - 1) = 2m; the mean of K steps has
+    sigma sqrt(2m/K) = sqrt(4/50) = 0.2828 (m = 2, K = 50): the key to 1e-12. Monte Carlo (seed 11) of
+    20,000 windows of a filter with a non-diagonal S: within 3 % (the std estimate's own 1σ is 0.5 %,
+    the mean within 6 of its sigmas)."""
+    m, K = 2, 50
+    hand = math.sqrt(2 * m / K)
+    assert key("ch6.nis-mean-std") == pytest.approx(hand, rel=1e-12, abs=0)
+    rng = np.random.default_rng(11)
+    S = np.array([[2.0, 0.7], [0.7, 0.5]])
+    nu = rng.standard_normal((20_000, K, m)) @ np.linalg.cholesky(S).T
+    nis = np.einsum("wki,ij,wkj->wk", nu, np.linalg.inv(S), nu).mean(axis=1)
+    assert abs(nis.mean() - m) < 6 * hand / math.sqrt(20_000)
+    assert nis.std() == pytest.approx(hand, rel=0.03, abs=0)
+
+
+# ----------------------------------------------------------------------------- derivation items
+def test_every_chapter_has_two_derivation_items_worked_independently():
+    """Chapters 0-7 each have at least two derivation items (Exercise.derivation set). Each has its key
+    worked here or in test_exercises.closed_forms (by its id), and in its notebook a graded written cell
+    (the derivation) right before the answer cell, whose model solution calls no fogbook function but the
+    units and the Earth model: the number comes from the derived result, not from the function making the key."""
+    import json
+    import re
+    from pathlib import Path
+
+    from fogbook.book import coursedir
+
+    here = Path(__file__).read_text(encoding="utf-8")
+    closed = (Path(__file__).parent / "test_exercises.py").read_text(encoding="utf-8")
+    derived = [e for e in ex.EXERCISES.values() if e.derivation]
+    per_sheet = {s: sum(e.sheet == s for e in derived) for s in ex.SHEETS}
+    assert {f"ch{k}" for k in range(8)} <= set(ex.SHEETS)
+    assert all(per_sheet[f"ch{k}"] >= 2 for k in range(8)), per_sheet
+    library = ("fogbook", "coning_drift", "error_budget", "static_error_sigma", "heading_from_positions", "gm11",
+               "fading_factor", "readoff_curve")
+    for e in derived:
+        assert f'key("{e.id}")' in here or re.search(rf'"{re.escape(e.id)}":', closed), e.id
+        path = Path(__file__).parent.parent / "notebooks" / "exercises" / f"{ex.SHEETS[e.sheet].notebook}.ipynb"
+        cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+        j = next(i for i, c in enumerate(cells)
+                 if (e.id, e.answer) in coursedir.CHECK_CALL.findall("".join(c["source"])))
+        answer, written = cells[j - 1], cells[j - 2]
+        assert answer["cell_type"] == "code" and answer["metadata"]["nbgrader"]["solution"], e.id
+        assert written["cell_type"] == "markdown" and written["metadata"]["nbgrader"]["grade"], e.id
+        src = "".join(answer["source"])
+        assert not [name for name in library if name in src], (e.id, src)

@@ -13,7 +13,7 @@ import pytest
 from fogbook import sim
 from fogbook.filters import chi2_bounds
 from fogbook.ins_errors import STATE, SensorErrorModel
-from fogbook.integration import IntegrationConfig, loosely_coupled
+from fogbook.integration import IntegrationConfig, _initial_covariance, loosely_coupled, loosely_coupled_batch
 from fogbook.rotation import quat_from_rotvec, quat_multiply
 from fogbook.units import DEG, to_si
 
@@ -224,8 +224,6 @@ def test_markov_compensation_decays_between_fixes_in_an_outage(scenario):
 def test_explicit_initial_covariance_equals_the_config_sigmas_and_reaches_the_batch():
     """P0 given explicitly as the config's own diagonal reproduces the run exactly (single and batch), and a
     different P0 (here 4x the attitude variance) changes the filter's first posterior sigma."""
-    from fogbook.integration import _initial_covariance, loosely_coupled_batch
-
     truth = sim.driven(SEGS[:2], 20.0, LAT, speed0=0.0)
     data = sim.Imu(gyro=sim.FogSpec(arw_deg_sqrt_h=0.005, bias_deg_h=0.05), accel=sim.AccelSpec(bias_ug=100)).measure(
         truth, rng=1)

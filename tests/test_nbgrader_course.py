@@ -23,7 +23,6 @@ autograde runs 28 notebooks.
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
 from fractions import Fraction
@@ -252,4 +251,3 @@ def test_course_release_of_a_course_assignment_strips_its_hidden_tests(graded, t
         text = "\n".join(c.source for c in nbformat.read(out.student[0], as_version=4).cells)
         assert "HIDDEN TESTS" not in text and "_fogbook_judge" not in text and "print(describe(" in text
         assert "HIDDEN TESTS" in out.solutions[0].read_text(encoding="utf-8")
-    shutil.rmtree(tmp_path)

@@ -306,8 +306,8 @@ def test_chunked_attitude_products_equal_a_sequential_product():
         seq = np.stack(seq, axis=-2)
         ident = [np.full(lead + (1,), x) for x in (1.0, 0.0, 0.0, 0.0)]
         r0, r1 = m // 3, m
-        got = np.stack(_chunk_nodes(inner, before, ident, r0, r1, chunk), axis=-1)
-        np.testing.assert_allclose(got, seq[..., r0:r1, :], rtol=0, atol=5e-14)
+        got = np.stack(_chunk_nodes(inner, before, ident, r0, r1, chunk, ident), axis=-1)
+        np.testing.assert_allclose(got[..., 1:, :], seq[..., r0:r1, :], rtol=0, atol=5e-14)
         one = np.stack(_chunk_node(inner, before, r0, chunk), axis=-1)[..., 0, :]
         np.testing.assert_allclose(one, seq[..., r0, :], rtol=0, atol=5e-14)
 
@@ -316,7 +316,7 @@ def test_closed_form_start_terms_equal_full_terms():
     """The first pass's frame terms in closed form (constant zeta: theta_k = k zeta) equal the general
     evaluation at the constant iterate, to the rounding of the latter's sums over 6000 cycles:
     measured 4.9e-17 m/s in dd and e (of 0.1 m/s), 4.9e-16 rad in theta (of 3.5e-3 rad)."""
-    from fogbook.strapdown import _comps, _frame_terms, _start_e, _start_terms
+    from fogbook.strapdown import _comps, _frame_terms, _start_e, _start_terms, _theta
 
     rng = np.random.default_rng(4)
     B = 6000
@@ -329,8 +329,8 @@ def test_closed_form_start_terms_equal_full_terms():
                         np.broadcast_to(c0, (B,)), np.broadcast_to(h0, (B,)), T)
     np.testing.assert_allclose(np.stack(start.dd), np.stack(full.dd), rtol=0, atol=5e-16)
     np.testing.assert_allclose(np.stack(_start_e(start)), np.stack(full.e), rtol=0, atol=5e-16)
-    np.testing.assert_allclose(start.theta, full.theta, rtol=0, atol=5e-15)
-    assert len(_comps(start.theta)) == 3
+    np.testing.assert_allclose(_theta(start), full.theta, rtol=0, atol=5e-15)
+    assert len(_comps(_theta(start))) == 3
 
 
 def test_vertical_modes_solve_the_trapezoidal_recursion():

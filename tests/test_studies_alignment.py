@@ -4,9 +4,11 @@ and the agreement criteria justified in tests/test_alignment.py."""
 import numpy as np
 import pytest
 
+from fogbook import alignment as al
 from fogbook.data import find_psins_file, read_psins_imu
+from fogbook.ins_errors import ImuErrorSpec, static_covariance
 from fogbook.studies import alignment as study
-from fogbook.units import ARCSEC, DEG
+from fogbook.units import ARCSEC, DEG, to_si
 
 
 def test_sway_window_study_heading_follows_net_sway():
@@ -192,10 +194,6 @@ def test_moving_base_ensemble_robust_is_consistent_and_present_is_not():
 def test_predicted_navigation_covariance_equals_static_covariance_for_a_diagonal_p0():
     """With a diagonal hand-over covariance the prediction is ins_errors.static_covariance of the same
     sigmas (the independent path through ImuErrorSpec), to rounding."""
-    from fogbook import alignment as al
-    from fogbook.ins_errors import ImuErrorSpec, static_covariance
-    from fogbook.units import to_si
-
     spec = dict(study.MOVING_IMU)
     sig = np.array([1e-5, 1e-5, 2e-3, 0.01, 0.01, 0.0, 5e-8, 5e-8, 5e-8, 5e-4, 5e-4, 5e-4])
     C = np.eye(3)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from fogbook import arw, denoise, ins_errors, sim, strapdown, units
+from fogbook import arw, denoise, ins_errors, sim, strapdown
 from fogbook.ins_errors import STATE
 from fogbook.studies import denoise as study
 

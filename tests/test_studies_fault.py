@@ -11,6 +11,7 @@ from fogbook.sim import StressSpec, simulate_stress_test
 from fogbook.studies.fault import (
     STRESS_PROFILE,
     bridge_demo,
+    bridge_demos,
     clean_channels,
     detection_scenario,
     detection_study,
@@ -158,6 +159,18 @@ def test_bridge_demo_excluding_rejected_fixes_helps():
     d = bridge_demo()
     assert d.max_error("excluded") < 0.5 * d.max_error("raw")
     assert d.check.alarm.any()
+
+
+def test_bridge_demos_equal_the_one_run_demo():
+    """bridge_demos(seeds) batches the 3 x R integrations (loosely_coupled_batch); each run equals
+    bridge_demo(rng=seed) to the strapdown block iteration's stop tolerance (1e-6 m; measured 4e-9 m)."""
+    kw = dict(kind="step", size=15.0, fault_window=(100.0, 120.0), duration_s=130.0, window=10)
+    batch = bridge_demos((0, 1), **kw)
+    for seed, b in zip((0, 1), batch):
+        one = bridge_demo(rng=seed, **kw)
+        for attr in ("err_raw", "err_bridged", "err_excluded"):
+            np.testing.assert_allclose(getattr(b, attr), getattr(one, attr), rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(b.check.alarm, one.check.alarm)
 
 
 def test_detection_runs_from_stated_seeds():

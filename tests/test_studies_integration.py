@@ -64,12 +64,15 @@ def test_study_bad_inputs():
 
 def test_seeded_runs_equal_the_one_run_study(nav_study):
     """seeds=: run k is the one-run study with rng=seeds[k] (all runs through the batched filter); the per-run
-    statistics pool to the study's own."""
+    statistics pool to the study's own. The batched filter discretises with its own small-matrix exponential
+    (a different summation order from scipy's expm), so the runs agree to round-off amplified by the
+    covariance inverse in NEES — measured 1.3e-9 relative — not bit for bit: 1e-6 bounds that and still
+    fails on any modelling difference (a different seed or noise draw moves NEES by tens of percent)."""
     s = si.gyro_model_navigation_study(sigma_deg_h=2.0, tc_s=100.0, outage=(400.0, 520.0), fs=10.0, seeds=(0, 1))
     assert s.seeds == (0, 1)
     for k in nav_study.nav_nees:
-        assert s.run_nees(k)[0] == pytest.approx(nav_study.mean_nees(k), rel=1e-9)
-        assert s.run_outage_drift(k)[0] == pytest.approx(nav_study.outage_drift(k), rel=1e-9)
+        assert s.run_nees(k)[0] == pytest.approx(nav_study.mean_nees(k), rel=1e-6, abs=0)
+        assert s.run_outage_drift(k)[0] == pytest.approx(nav_study.outage_drift(k), rel=1e-6, abs=0)
         assert s.run_inside_3sigma(k)["position"][0] == nav_study.inside_3sigma(k)["position"]
         assert s.mean_nees(k) == pytest.approx(np.mean(s.run_nees(k)), rel=1e-12)
     with pytest.raises(ValueError, match="seeds"):

@@ -5,6 +5,7 @@ naming it, as fogbook.data's readers do. The fast path must give the same rows b
 parser and Python's ``float`` both round correctly) or the same error, whatever the line endings, comment
 and blank lines, block boundaries (blocks of a few characters cut lines everywhere), and whatever numpy
 reads differently from Python (``1_000``, non-breaking spaces, NaN): those lines go to the reference.
+Every test here runs with each engine, numpy's ``loadtxt`` and (when installed) pandas' C reader.
 """
 from __future__ import annotations
 
@@ -15,6 +16,14 @@ import pytest
 
 from fogbook import _textread as T
 from fogbook.data import read_imu_csv, text_to_columns
+
+
+@pytest.fixture(params=["numpy", "pandas"], autouse=True)
+def engine(request, monkeypatch):
+    if request.param == "pandas":
+        pytest.importorskip("pandas", reason="pandas (the fastcsv extra) is the optional engine")
+    monkeypatch.setattr(T, "ENGINE", request.param)
+    return request.param
 
 
 def reference_rows(n_cols, delimiter, want=None):
@@ -109,13 +118,13 @@ def test_columns_not_read_may_hold_text(tmp_path):
     assert same(got, np.array([[1.0, 2.0], [3.0, 4.0]]))
 
 
-def test_random_tables(tmp_path):
-    """Four hundred seeded tables mixing every case above, in blocks that cut lines anywhere."""
+def test_random_tables(tmp_path, engine):
+    """Hundreds of seeded tables mixing every case above, in blocks that cut lines anywhere."""
     rnd = random.Random(22)
     cells_ok = ["1.5", "-2", "3e-3", " 4 ", "+.5", "1_0", "7\xa0", "1E5", "12"]
     cells_bad = ["nan", "inf", "x", "", "1e999", "0x1"]
     path = tmp_path / "r.txt"
-    for trial in range(400):
+    for trial in range(400 if engine == "numpy" else 150):      # pandas costs ~3 ms a call, even on 10 lines
         delimiter = rnd.choice([",", ";", "\t", None])
         sep = delimiter or rnd.choice([" ", "  ", "\t"])
         n_cols = rnd.randint(1, 4)
@@ -152,12 +161,12 @@ def test_first_row_must_be_where_it_was(tmp_path):
 # ------------------------------------------------------------------ through fogbook.data's readers
 @pytest.fixture(scope="module")
 def long_csv(tmp_path_factory):
-    """200 000 rows (several blocks of the streaming reader), a comment line in the middle."""
+    """120 000 rows (three blocks of the streaming reader), a comment line in the middle."""
     rng = np.random.default_rng(5)
-    table = np.column_stack([np.arange(200_000) / 100.0, rng.standard_normal((200_000, 3))])
+    table = np.column_stack([np.arange(120_000) / 100.0, rng.standard_normal((120_000, 3))])
     path = tmp_path_factory.mktemp("long") / "long.csv"
     lines = ["t,gx,gy,gz"] + [",".join(repr(float(v)) for v in row) for row in table]
-    lines.insert(100_001, "# the operator touched the table here")
+    lines.insert(60_001, "# the operator touched the table here")
     path.write_text("\n".join(lines) + "\n")
     return path, table
 
@@ -173,10 +182,10 @@ def test_a_long_record_reads_exactly(long_csv, tmp_path):
 def test_a_malformed_line_deep_in_a_long_record_is_named(long_csv, tmp_path):
     path, _ = long_csv
     lines = path.read_text().splitlines()
-    lines[180_000] = lines[180_000].replace(",", ";", 1)          # line 180 001 of the file
+    lines[100_000] = lines[100_000].replace(",", ";", 1)          # line 100 001 of the file
     bad = tmp_path / "bad.csv"
     bad.write_text("\n".join(lines) + "\n")
-    with pytest.raises(ValueError, match=r"line 180001: expected 4 columns, got 3"):
+    with pytest.raises(ValueError, match=r"line 100001: expected 4 columns, got 3"):
         read_imu_csv(bad, fs=100.0, unit="rad/s")
-    with pytest.raises(ValueError, match=r"line 180001: expected 4 columns, got 3"):
+    with pytest.raises(ValueError, match=r"line 100001: expected 4 columns, got 3"):
         text_to_columns(bad, tmp_path / "c.f64", delimiter=",")

@@ -92,3 +92,17 @@ def test_explorer_offers_only_computed_sizes(scenario):
 def test_explorer_bad_sizes(scenario):
     with pytest.raises(ValueError, match="sizes"):
         DetectionExplorer(scenario, sizes=(3.0,))
+
+
+def test_nees_figure():
+    """One line per filter plus the consistency band; a wrong argument is refused."""
+    from fogbook.studies.fault import consistency_study, nonlinear_scenario
+    from fogbook.viz.fault import nees_figure
+
+    cs = consistency_study(nonlinear_scenario(range(3), duration_s=80.0), range(10, 13), methods=("kf", "cdkf"))
+    fig = nees_figure(cs, labels={"kf": "linear KF"})
+    assert isinstance(fig, Figure)
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()][:2] == ["linear KF", "cdkf"]
+    plt.close(fig)
+    with pytest.raises(TypeError, match="ConsistencyStudy"):
+        nees_figure(None)

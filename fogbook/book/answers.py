@@ -206,6 +206,10 @@ def judge(values, key, rel_tol, abs_tol=0.0, period=0.0, sign="signed", mode="no
     if n != m or n == 0:
         return "wrong"
 
+    def ratio(d, scale):
+        """d / scale, with a zero scale (a zero key component) read as: exact or infinitely far"""
+        return d / scale if scale else (0.0 if d == 0 else 1e300)
+
     def score(flip):
         """error of flip * values in units of the tolerance"""
         if period and n == 1:
@@ -214,20 +218,20 @@ def judge(values, key, rel_tol, abs_tol=0.0, period=0.0, sign="signed", mode="no
                 d = d - period
             d = d if d >= 0 else -d
             k0 = key[0] if key[0] >= 0 else -key[0]
-            return d / abs_tol if abs_tol else d / (rel_tol * k0)
+            return ratio(d, abs_tol if abs_tol else rel_tol * k0)
         if mode == "each":
             worst, i = 0.0, 0
             for v in values:
                 d, k = flip * v - key[i], key[i]
                 d, k = (d if d >= 0 else -d), (k if k >= 0 else -k)
-                e = d / abs_tol if abs_tol else d / (rel_tol * k)
+                e = ratio(d, abs_tol if abs_tol else rel_tol * k)
                 worst = e if e > worst else worst
                 i += 1
             return worst
         dd, kk, i = 0.0, 0.0, 0
         for v in values:
             dd, kk, i = dd + (flip * v - key[i]) ** 2, kk + key[i] ** 2, i + 1
-        return dd ** 0.5 / abs_tol if abs_tol else dd ** 0.5 / (rel_tol * kk ** 0.5)
+        return ratio(dd ** 0.5, abs_tol if abs_tol else rel_tol * kk ** 0.5)
 
     s = score(1.0)
     if sign == "either":

@@ -121,23 +121,8 @@ def format_value(value: Any, digits: int = 3) -> str:
 
 
 def _jsonable(value: Any) -> Any:
-    """Plain-JSON copy of a claim value (numpy scalars/arrays to Python, non-finite to strings)."""
-    if isinstance(value, Ensemble):
-        return value.to_json()
-    if isinstance(value, np.ndarray) and value.ndim == 0:
-        value = value.item()
-    if value is None or isinstance(value, str):
-        return value
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, numbers.Integral):
-        return int(value)
-    if isinstance(value, numbers.Real):
-        v = float(value)
-        return v if math.isfinite(v) else format_value(v)
-    if isinstance(value, (Sequence, np.ndarray)):
-        return [_jsonable(v) for v in np.asarray(value, dtype=object).tolist()]
-    return str(value)
+    """Plain-JSON copy of a printed claim value (as :func:`encode_value`, non-finite numbers as text)."""
+    return encode_value(value, nonfinite="text")
 
 
 def _check_value(value: Any, name: str) -> Any:

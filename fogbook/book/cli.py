@@ -10,6 +10,7 @@ Sub-commands::
                          [--strict | --no-check] [--format auto|psins|text|npy|raw|mat|rosbag] [--topic T]
                          [--raw-columns K] [--raw-dtype T] [--overlapping | --non-overlapping] [--out DIR] [--no-figures] [--quiet]
     fogbook course release OUTDIR [--source DIR] [--plain]
+    fogbook course init DIR [--seed N] [--source DIR] [--force]
     fogbook course slides NOTEBOOK OUTDIR
 
 ``reproduce`` executes the notebooks headless into the build folder (see
@@ -23,7 +24,8 @@ recorded file and writes its JSON and figures (:mod:`fogbook.book.analyse`), aft
 record (gaps, knocks, saturation, steps, units; ``--strict`` refuses a flawed record); it exits 2
 when the file is malformed (the message names the line), an option is missing or ``--strict`` refuses.
 ``course`` is the lecturer's tooling (:mod:`fogbook.book.course`): student and solution versions of
-the exercise notebooks, and reveal.js slides.
+the exercise notebooks, a graded nbgrader course with its own inputs and hidden tests
+(:mod:`fogbook.book.coursedir`), and reveal.js slides.
 """
 from __future__ import annotations
 
@@ -138,7 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--quiet", action="store_true", help="no progress bar")
 
     # listed for --help; main() hands `fogbook course ...` to fogbook.book.course.main
-    sub.add_parser("course", help="lecturers: release exercise notebooks (student/solutions), make slides")
+    sub.add_parser("course", help="lecturers: release exercise notebooks (student/solutions), make a graded "
+                                  "nbgrader course, make slides")
     return parser
 
 

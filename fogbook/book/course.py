@@ -25,11 +25,15 @@ import copy
 import importlib.util
 import os
 import re
+import shutil
 import sys
+import tempfile
 from dataclasses import dataclass
+from importlib import metadata
 from pathlib import Path
 
 from .._extras import require_modules
+from . import slideassets
 from .coursedir import HIDDEN_BEGIN, HIDDEN_END, init
 from .paths import repo_root
 
@@ -73,9 +77,7 @@ def nbgrader_version() -> str:
     """The installed nbgrader's version ("0.9.6"), or "" when it is not installed."""
     if not has_nbgrader():
         return ""
-    from importlib.metadata import version  # lazy: only asked when nbgrader is there
-
-    return version("nbgrader")
+    return metadata.version("nbgrader")
 
 
 def exercise_notebooks(folder: str | Path | None = None) -> list[Path]:
@@ -168,9 +170,6 @@ def _interpreter_on_path():
 def _generate_assignment(paths: list[Path], student_dir: Path) -> None:
     """Run nbgrader's generate_assignment on ``paths`` in a scratch course directory; copy the released
     notebooks into ``student_dir``."""
-    import shutil
-    import tempfile
-
     import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
     from nbgrader.apps import NbGraderAPI  # lazy: optional `course` extra
     from traitlets.config import Config  # lazy: comes with nbgrader
@@ -236,15 +235,27 @@ def release(outdir: str | Path, *, source: str | Path | None = None, use_nbgrade
     return Release(tuple(students), tuple(solutions), tool, mode)
 
 
-def slides(notebook: str | Path, outdir: str | Path) -> Path:
-    """reveal.js slides of ``notebook`` (cells tagged by their ``slideshow`` metadata) in ``outdir``."""
+def slides(notebook: str | Path, outdir: str | Path, *, offline: bool = True) -> Path:
+    """reveal.js slides of ``notebook`` (cells tagged by their ``slideshow`` metadata) in ``outdir``.
+
+    With ``offline`` (the default) reveal.js, require.js, jQuery and MathJax are copied into
+    ``outdir/slides-assets/`` (:mod:`fogbook.book.slideassets`) and the page loads them from there, so it opens
+    with no network; when they cannot be had (no npm and no cache) it warns and falls back to the CDNs."""
     import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
     from nbconvert import SlidesExporter  # lazy: 1 s import, only for slides
 
     notebook = Path(notebook)
     if not notebook.is_file():
         raise ValueError(f"notebook {notebook} does not exist")
-    body, _ = SlidesExporter().from_notebook_node(nbformat.read(notebook, as_version=4))
+    settings = {}
+    if offline:
+        try:
+            slideassets.install(outdir)
+            settings = slideassets.urls()
+        except RuntimeError as err:
+            print(f"fogbook course slides: {err}; the slides load reveal.js and MathJax from CDNs",
+                  file=sys.stderr)
+    body, _ = SlidesExporter(**settings).from_notebook_node(nbformat.read(notebook, as_version=4))
     target = Path(outdir) / f"{notebook.stem}.slides.html"
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(body, encoding="utf-8")
@@ -267,6 +278,7 @@ def main(argv: list[str] | None = None) -> int:
     sl = sub.add_parser("slides", help="reveal.js slides of a notebook")
     sl.add_argument("notebook")
     sl.add_argument("outdir")
+    sl.add_argument("--cdn", action="store_true", help="load reveal.js and MathJax from CDNs (no local copies)")
     args = parser.parse_args(argv)
     try:
         if args.cmd == "release":
@@ -280,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
             print(made.summary())
             print(f"next: cd {made.root} && nbgrader generate_assignment ch1   (see {made.root / 'README.md'})")
         else:
-            print(slides(args.notebook, args.outdir))
+            print(slides(args.notebook, args.outdir, offline=not args.cdn))
     except ValueError as err:
         parser.exit(2, f"fogbook course: error: {err}\n")
     return 0

@@ -94,7 +94,9 @@ nbgrader generate_feedback ch1
 nbgrader export                      # grades.csv
 ```
 
-The written answers (markdown cells with points) are graded by hand in nbgrader's formgrader.
+Run nbgrader with its environment's scripts folder on PATH (activate the venv, e.g. `source .venv/bin/activate`):
+nbgrader's gradebook runs the `alembic` script by name. The written answers (markdown cells with points) are
+graded by hand in nbgrader's formgrader.
 '''
 
 

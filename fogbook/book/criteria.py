@@ -43,8 +43,12 @@ VERDICTS = ("holds", "holds-under-metric", "does-not-hold", "undecided")
 
 # --------------------------------------------------------------------------- stored form of values
 
-def encode_value(value: Any) -> Any:
-    """Plain-JSON form of a value a criterion judges (Ensembles as ``{"ensemble": ...}``)."""
+def encode_value(value: Any, *, nonfinite: str = "raise") -> Any:
+    """Plain-JSON form of a value a criterion judges (Ensembles as ``{"ensemble": ...}``).
+
+    A non-finite number raises ``ValueError`` (``nonfinite="raise"``, for judged values) or is stored as its
+    text ``"nan"``/``"inf"`` (``nonfinite="text"``, for printed values).
+    """
     if isinstance(value, Ensemble):
         return value.to_json()
     if isinstance(value, np.ndarray) and value.ndim == 0:
@@ -57,13 +61,16 @@ def encode_value(value: Any) -> Any:
         return int(value)
     if isinstance(value, (float, np.floating)):
         v = float(value)
-        if not math.isfinite(v):
-            raise ValueError(f"a judged value must be finite, got {v}")
-        return v
+        if math.isfinite(v):
+            return v
+        if nonfinite == "text":
+            return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
+        raise ValueError(f"a judged value must be finite, got {v}")
     if isinstance(value, dict):
-        return {str(k): encode_value(v) for k, v in value.items()}
+        return {str(k): encode_value(v, nonfinite=nonfinite) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [encode_value(v) for v in (value.tolist() if isinstance(value, np.ndarray) else value)]
+        items = value.tolist() if isinstance(value, np.ndarray) else value
+        return [encode_value(v, nonfinite=nonfinite) for v in items]
     raise TypeError(f"a judged value must be a number, string, sequence, dict or Ensemble, "
                     f"got {type(value).__name__}")
 

@@ -52,7 +52,7 @@ from typing import Callable, Mapping
 import numpy as np
 from scipy.optimize import brentq
 
-from .. import arw, attitude, earth, fault, filters, ins_errors, northfinder, timeseries, units
+from .. import arw, attitude, earth, fault, filters, ins_errors, northfinder, rotation, timeseries, units
 from ..allan import avar_arw, avar_bias_instability_flat, avar_rrw
 from ..allan import AllanResult, allan_deviation
 from ..sim.errors import FogSpec, simulate_gyro_error
@@ -121,7 +121,9 @@ class Exercise:
     ``period`` nonzero compares modulo it (2π for a heading); ``sign`` is ``"signed"`` or ``"either"``
     (the sign is a convention: both accepted) and ``sign_note`` states the convention. A vector
     answer has ``size(inputs)`` values, named ``names``, compared by its norm (``mode="norm"``) or
-    component by component (``"each"``).
+    component by component (``"each"``). ``derivation`` (non-empty for a *derivation item*) states the
+    result the student derives by hand in the notebook's written cell before computing the number; its
+    model solution works from that result, not from the library function that makes the key.
     """
 
     id: str
@@ -140,6 +142,7 @@ class Exercise:
     sign_note: str = ""
     mode: str = "norm"
     names: tuple[str, ...] = ()
+    derivation: str = ""
 
     def __post_init__(self) -> None:
         if not re.fullmatch(r"ch\d+[a-z]?\.[a-z0-9-]+", self.id):
@@ -264,20 +267,17 @@ def format_answer(value, unit: str | None = None, digits: int = 4) -> str:
     """``value`` (a number in SI, a unit string, a vector) as text in ``unit``; never raises."""
     quantity = _quantity_of(unit) if unit else None
     try:
+        if quantity is None and isinstance(value, str):
+            return value
         if quantity is None:
-            if isinstance(value, str):
-                return value
             vals = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
-            suffix = f" {unit}" if unit else ""
         else:
             vals = np.array(read_answer(value, unit_factors(quantity), None)[0]) / _factor(unit)
-            suffix = "" if unit == "1" else f" {unit}"
-        shown = (f"{vals[0]:.{digits}g}" if vals.size == 1 and np.ndim(value) == 0 and not
-                 (isinstance(value, str) and value.strip()[:1] in "[(")
-                 else "[" + ", ".join(f"{v:.{digits}g}" for v in vals) + "]")
-        return shown + suffix
     except (ValueError, TypeError) as err:
         return f"{value!r} ({err})"
+    vector = value.strip()[:1] in ("[", "(") if isinstance(value, str) else np.ndim(value) > 0
+    body = "[" + ", ".join(f"{v:.{digits}g}" for v in vals) + "]" if vector else f"{vals[0]:.{digits}g}"
+    return body if not unit or unit == "1" else f"{body} {unit}"
 
 
 def show(value, unit: str | None = None, digits: int = 4) -> None:
@@ -517,7 +517,7 @@ def _ch2_given3(p, course):
 
 
 def _ch2_given4(p, course):
-    return (f"{_head(course, 'and lat_ins_deg, t_ins_h of exercise 2.3')}\n"
+    return (f"{_head(course, 'with lat_ins_deg and t_ins_h of exercise 2.3')}\n"
             f"radial_m = {_lit(p['radial_m'])}      # allowed 1σ radial horizontal error √(σ_E² + σ_N²), m"
             + ("  (1 nmi)" if p["radial_m"] == 1852.0 else ""))
 
@@ -553,7 +553,7 @@ def _ch3_given1(p, course):
 
 
 def _ch3_given2(p, course):
-    return (f"{_head(course, 'and lat_align_deg of exercise 3.1')}\n"
+    return (f"{_head(course, 'with lat_align_deg of exercise 3.1')}\n"
             f"accel_bias_ug = {_lit(p['accel_bias_ug'])}    # horizontal accelerometer bias, µg")
 
 
@@ -628,6 +628,57 @@ def _ch4_longest_period(p) -> float:
     return brentq(excess, 1e-4, 1e-2, xtol=1e-9)
 
 
+# ------------------------------------------------------------------------------ ch5: dynamic self-alignment
+
+def _ch5_draw(rng):
+    return {"lat5_deg": _step(rng, 20.0, 65.0, 1.0), "dt_g_s": float(rng.choice([60.0, 120.0, 900.0, 1800.0, 3600.0])),
+            "eps5_east": _log_uniform(rng, 0.002, 0.05), "grad5_east_ug": _log_uniform(rng, 20.0, 500.0),
+            "roll_amp_deg": _step(rng, 2.0, 20.0, 0.5), "roll_period_s": _step(rng, 4.0, 16.0, 0.5),
+            "lever_m": _step(rng, 1.0, 30.0, 0.5)}
+
+
+def _ch5_given1(p, course):
+    return (f"{_head(course, 'for exercises 5.1 and 5.2')}\nlat5_deg = {_lit(p['lat5_deg'])}        # latitude, deg N\n"
+            f"dt_g_s = {_lit(p['dt_g_s'])}        # t2 - t1 between the two gravity vectors, s")
+
+
+def _ch5_given2(p, course):
+    return (f"{_head(course, 'with lat5_deg of exercise 5.1')}\neps5_east = {_lit(p['eps5_east'])}        # east gyro bias "
+            f"ε_E, deg/h\ngrad5_east_ug = {_lit(p['grad5_east_ug'])}    # east accelerometer bias ∇_E, µg")
+
+
+def _ch5_given3(p, course):
+    return (f"{_head(course, 'a ship rolling as θ(t) = θ_m sin(2πt/T_r)')}\n"
+            f"roll_amp_deg = {_lit(p['roll_amp_deg'])}     # roll amplitude θ_m, deg\n"
+            f"roll_period_s = {_lit(p['roll_period_s'])}    # roll period T_r, s\n"
+            f"lever_m = {_lit(p['lever_m'])}          # IMU height above the roll axis, m")
+
+
+def _ch5_cone_angle(p) -> float:
+    """Angle between the gravity directions at t1 and t1 + dt_g_s in the inertial frame frozen at t1: the
+    up vector carried round the Earth-rate axis by Ω dt (fogbook.rotation's Rodrigues)."""
+    lat = units.to_si(p["lat5_deg"], "deg")
+    up = np.array([0.0, 0.0, 1.0])
+    up2 = rotation.dcm_from_rotvec(earth.earth_rate_n(lat) * p["dt_g_s"]) @ up
+    return float(math.atan2(np.linalg.norm(np.cross(up, up2)), float(up @ up2)))
+
+
+def _ch5_heading_limit(p) -> float:
+    """Steady-state heading error φ_U of a static fine alignment with an east gyro bias and an east
+    accelerometer bias (ENU φ-angle equations, φ' = φ × ω_ie − ε, δv' = f × φ + ∇, velocity held at zero)."""
+    lat = units.to_si(p["lat5_deg"], "deg")
+    g = float(earth.normal_gravity(lat))
+    eps, grad = units.to_si(p["eps5_east"], "deg/h"), units.to_si(p["grad5_east_ug"], "ug")
+    return grad * math.tan(lat) / g - eps / (units.EARTH_RATE * math.cos(lat))
+
+
+def _ch5_lever(p) -> float:
+    """Peak |ω × (ω × r)| of the rolling ship: ω = θ_m 2π/T_r about the roll (x) axis, r up (z)."""
+    w = np.array([units.to_si(p["roll_amp_deg"], "deg") * 2 * math.pi / p["roll_period_s"], 0.0, 0.0])
+    r = np.array([0.0, 0.0, p["lever_m"]])
+    return float(np.linalg.norm(np.cross(w, np.cross(w, r))))
+
+
 # ------------------------------------------------------------------------------ ch6: fault prediction
 
 #: the degradation series of the self-study GM(1,1) exercises (Liu Sifeng's textbook example)
@@ -642,7 +693,9 @@ def _ch6_draw(rng):
              "Q": float(rng.choice([0.01, 0.05, 0.2, 0.5])), "V": _step(rng, 3.0, 20.0, 0.5)}
         if (v["V"] - v["Q"] - v["R"]) / v["P"] > 1.5:
             break
-    return {"series": series, "F": 1.0, "H": 1.0, **v}
+    return {"series": series, "F": 1.0, "H": 1.0, **v, "sigma1_deg": _log_uniform(rng, 0.01, 0.2),
+            "sigma2_deg": _log_uniform(rng, 0.01, 0.2), "nis_dim": int(rng.choice([1, 3, 4, 6])),
+            "nis_window": int(rng.choice([10, 20, 100, 200]))}
 
 
 def _ch6_given1(p, course):
@@ -653,6 +706,30 @@ def _ch6_given3(p, course):
     return (f"{_head(course, 'a scalar strong tracking filter after a fault')}\n"
             f"F, H, P, R = {_lit(p['F'])}, {_lit(p['H'])}, {_lit(p['P'])}, {_lit(p['R'])}\n"
             f"Q = {_lit(p['Q'])}\nV = {_lit(p['V'])}        # innovation-variance estimate\nbeta = 1.0")
+
+
+def _ch6_given5(p, course):
+    return (f"{_head(course, 'two independent heading estimates of the same vehicle')}\n"
+            f"sigma1_deg = {_lit(p['sigma1_deg'])}      # 1σ of estimate 1 (the north finder), deg\n"
+            f"sigma2_deg = {_lit(p['sigma2_deg'])}      # 1σ of estimate 2 (a dual-antenna GNSS), deg")
+
+
+def _ch6_given6(p, course):
+    return (f"{_head(course, 'a consistent Kalman filter')}\nnis_dim = {p['nis_dim']}          # dimension m of the "
+            f"innovation ν\nnis_window = {p['nis_window']}      # K steps averaged in the NIS test")
+
+
+def _ch6_fusion_weight(p) -> float:
+    """Weight of estimate 1 in the minimum-variance (inverse-variance) fusion of two independent estimates."""
+    inv = 1.0 / np.array([p["sigma1_deg"], p["sigma2_deg"]]) ** 2
+    return float(inv[0] / inv.sum())
+
+
+def _ch6_nis_std(p) -> float:
+    """Standard deviation of the K-step mean of the NIS νᵀS⁻¹ν of a consistent filter: χ²_m / K."""
+    from scipy.stats import chi2  # lazy: scipy.stats imports in about a second
+
+    return float(chi2(int(p["nis_dim"])).std() / math.sqrt(int(p["nis_window"])))
 
 
 def _ch6_grey_a(p) -> float:
@@ -705,7 +782,7 @@ def _ch7_given1(p, course):
 
 
 def _ch7_given2(p, course):
-    return (f"{_head(course, 'and lat_nf_deg, positions_deg above')}\nN_nf = {_lit(p['N_nf'])}        # white noise of "
+    return (f"{_head(course, 'with lat_nf_deg and positions_deg above')}\nN_nf = {_lit(p['N_nf'])}        # white noise of "
             f"each gyro (angle random walk), deg/√h\ndwell_s = {_lit(p['dwell_s'])}       # dwell at each position, s")
 
 
@@ -755,9 +832,14 @@ SHEETS: dict[str, Sheet] = {s.id: s for s in [
     Sheet("ch4", "ch4-Rotation-Vector-Exercises",
           {"n_samples": 2, "alpha_deg": 1.0, "psi_hz": 5.0, "dt_s": 0.01, "alpha4_deg": 0.5, "psi4_hz": 20.0,
            "limit_deg_h": 0.001}, _ch4_draw, {"given1": _ch4_given1, "given2": _ch4_given2, "given4": _ch4_given4}),
+    Sheet("ch5", "ch5-Dynamic-Self-Alignment-Exercises",
+          {"lat5_deg": 34.0, "dt_g_s": 600.0, "eps5_east": 0.01, "grad5_east_ug": 200.0, "roll_amp_deg": 10.0,
+           "roll_period_s": 8.0, "lever_m": 5.0}, _ch5_draw,
+          {"given1": _ch5_given1, "given2": _ch5_given2, "given3": _ch5_given3}),
     Sheet("ch6", "ch6-Fault-Prediction-Exercises",
-          {"series": GREY_SERIES, "F": 1.0, "H": 1.0, "P": 1.0, "R": 1.0, "Q": 0.1, "V": 6.0}, _ch6_draw,
-          {"given1": _ch6_given1, "given3": _ch6_given3}),
+          {"series": GREY_SERIES, "F": 1.0, "H": 1.0, "P": 1.0, "R": 1.0, "Q": 0.1, "V": 6.0, "sigma1_deg": 0.02,
+           "sigma2_deg": 0.05, "nis_dim": 2, "nis_window": 50}, _ch6_draw,
+          {"given1": _ch6_given1, "given3": _ch6_given3, "given5": _ch6_given5, "given6": _ch6_given6}),
     Sheet("ch7", "ch7-North-Finder-Exercises",
           {"lat_nf_deg": NF_LATITUDE_DEG, "heading_deg": NF_HEADING_DEG, "bias_nf": NF_BIAS_DEG_H,
            "readings": nf_readings_deg_h(), "N_nf": 0.01, "dwell_s": 60.0, "N_dwell": 0.005, "K_dwell": 0.3},
@@ -774,10 +856,11 @@ def _exercises() -> dict[str, Exercise]:
         E("ch0.earth-rate", "00-Getting-Started",
           "Earth-rate vector ω_ie^n (east, north, up) seen by a level ENU triad at latitude lat_deg.",
           "rate", _ch0_earth_rate, 0.01, "ω_ie (0, cos L, sin L).", sheet="ch0", answer="w_enu", size=3,
-          names=("east", "north", "up")),
+          names=("east", "north", "up"), derivation="ω_ie^n = Ω (0, cos L, sin L): the axis has no east part"),
         E("ch4.schuler-period", "06-Strapdown-Navigation",
           "Schuler period 2π√(R/g) for the radius R_m and gravity g_ms2 given (self-study: Earth at 34° N).",
-          "time", _ch0_schuler, 0.01, "2π√(R/g).", sheet="ch0", answer="T_s", sign_note="a period is positive"),
+          "time", _ch0_schuler, 0.01, "2π√(R/g).", sheet="ch0", answer="T_s", sign_note="a period is positive",
+          derivation="δv' = −g φ, φ' = δv/R: δv'' = −(g/R) δv, ω_s = √(g/R), T = 2π√(R/g)"),
         E("ch1.sagnac-scale-factor", "01-FOG-Error-Sources",
           "Sagnac scale factor 2πLD/(λc) of the coil given (self-study: 1000 m, 8 cm, 1550 nm), in s.",
           "time", _ch1_sagnac, 0.01, "the phase per unit rate: radians of phase per rad/s.", sheet="ch1",
@@ -793,14 +876,15 @@ def _exercises() -> dict[str, Exercise]:
           "the flat bottom of the curve is 0.664 B, not B.", sheet="ch1", answer="B_read"),
         E("ch1.allan-white", "02-Allan-Variance",
           "Allan deviation at τ = tau_s of white rate noise N_white (self-study: 10 s, 0.02 °/√h).",
-          "rate", _ch1_allan_white, 0.02, "σ(τ) = N/√τ with N in SI (rad/√s).", sheet="ch1", answer="sigma_tau"),
+          "rate", _ch1_allan_white, 0.02, "σ(τ) = N/√τ with N in SI (rad/√s).", sheet="ch1", answer="sigma_tau",
+          derivation="a τ-mean of white noise has variance N²/τ; σ²(τ) = ½ E(ȳ₂ − ȳ₁)² = N²/τ"),
         E("ch1.bias-flat", "02-Allan-Variance",
           "Height of the flat part of the Allan deviation for bias instability B_flat (self-study: 0.05 °/h).",
           "rate", _ch1_bias_flat, 0.02, "the flat part sits at √(2 ln 2/π) B.", sheet="ch1", answer="floor"),
         E("ch1.ar1-std", "03-ARMA-Models",
           "Standard deviation of an AR(1) gyro drift x_k = φ x_(k-1) + w_k (self-study: φ = 0.95, σ_w = 0.01 °/h).",
           "rate", _ch1_ar1_std, 0.02, "the stationary variance is σ_w² / (1 − φ²).", sheet="ch1", answer="sigma_x",
-          sign_note="a standard deviation is positive"),
+          sign_note="a standard deviation is positive", derivation="Var x = φ² Var x + σ_w²: σ_x = σ_w/√(1 − φ²)"),
         E("ch4.coning-coefficients", "08-Rotation-Vector-Algorithms",
           "The coning-optimised coefficients k_i of the n-sample algorithm φ = Σ Δθ_j + Σ k_i Δθ_i × Δθ_n "
           "(self-study: n = 2, φ = Δθ₁ + Δθ₂ + k Δθ₁ × Δθ₂).",
@@ -810,15 +894,16 @@ def _exercises() -> dict[str, Exercise]:
           "Longest gyro sampling period keeping the 2-sample optimal coning drift below limit_deg_h "
           "(self-study: 0.001 °/h at Ψ = 20 Hz, α = 0.5°).", "time", _ch4_longest_period, 0.05,
           "the residual drift scales as T⁴: one evaluation and a power law get you close.", sheet="ch4",
-          answer="T_max"),
+          answer="T_max", derivation="T ≈ (60 D / (Ω sin²α))^(1/4) / Ω, refined on exercise 4.3's drift"),
         E("ch2.angle-walk-1h", "05-Angle-Random-Walk",
           "1σ angle error after t_walk_h of integrating a gyro with ARW N_walk (self-study: 1 h, 0.01 °/√h).",
           "angle", _ch2_angle_walk, 0.02, "σ_θ(t) = N √t; mind the hours inside °/√h.", sheet="ch2",
-          answer="sigma_theta", sign_note="a standard deviation is positive"),
+          answer="sigma_theta", sign_note="a standard deviation is positive",
+          derivation="θ = ∫ n dt with E n(t)n(s) = N² δ(t − s): Var θ = N² t"),
         E("ch2.crossover-time", "05-Angle-Random-Walk",
           "After how long does the bias drift eps_cross overtake the angle random walk N_cross "
           "(self-study: 0.01 °/h, 0.005 °/√h)?", "time", _ch2_crossover, 0.02, "equate N √t and ε t.",
-          sheet="ch2", answer="t_star"),
+          sheet="ch2", answer="t_star", derivation="N √t = ε t: t* = (N/ε)²"),
         E("ch2.static-heading-1h", "05-Angle-Random-Walk",
           "1σ heading error of a static INS at lat_ins_deg after t_ins_h, ARW N_ins on all gyros "
           "(self-study: 45° N, 1 h, 0.01 °/√h).", "angle", _ch2_heading, 0.03,
@@ -840,11 +925,30 @@ def _exercises() -> dict[str, Exercise]:
           "1σ north-finding error of two gyros in four positions at lat_nf_deg, dwell dwell_s each, white noise "
           "N_nf only (self-study: 34.246° N, 60 s, 0.01 °/√h).", "angle", _ch7_arw_error, 0.03,
           "each dwell mean has σ = N/√T; least squares over 8 readings.", sheet="ch7", answer="sigma_psi",
-          sign_note="a standard deviation is positive"),
+          sign_note="a standard deviation is positive", derivation="σ_ψ = N / (2 Ω cos L √T)"),
         E("ch7.optimal-dwell", "12-North-Finder",
           "By the Allan-curve argument, the best dwell for gyros with ARW N_dwell and rate random walk K_dwell "
           "(self-study: 0.005 °/√h, 0.3 °/h/√h).", "time", _ch7_dwell, 0.05,
-          "minimise σ²(τ) = N²/τ + K²τ/3 (eqs. 1-4 and 1-8).", sheet="ch7", answer="T_best"),
+          "minimise σ²(τ) = N²/τ + K²τ/3 (eqs. 1-4 and 1-8).", sheet="ch7", answer="T_best",
+          derivation="d/dτ (N²/τ + K²τ/3) = 0: τ* = √3 N/K"),
+        E("ch5.gravity-cone-angle", "09-Dynamic-Self-Alignment",
+          "Angle between the gravity vectors g(t1) and g(t2) in the inertial frame frozen at t1, dt_g_s apart, at "
+          "lat5_deg (self-study: 34° N, 600 s) — derive it first.", "angle", _ch5_cone_angle, 0.01,
+          "g turns on a cone about the Earth's axis; its half-angle is 90° − L, so the chord is 2g cos L sin(ΩΔt/2).",
+          sheet="ch5", answer="theta_g", sign_note="an angle between two vectors is positive",
+          derivation="θ = 2 arcsin(cos L sin(Ω Δt / 2))"),
+        E("ch5.fine-heading-limit", "09-Dynamic-Self-Alignment",
+          "Steady-state heading error φ_U of a fine alignment with east gyro bias eps5_east and east accelerometer "
+          "bias grad5_east_ug at lat5_deg (self-study: 34° N, 0.01 °/h, 200 µg), signed in the equations' "
+          "convention — derive it first.", "angle", _ch5_heading_limit, 0.02,
+          "set every derivative and δv to zero: δv_E' = 0 gives φ_N, then φ_E' = 0 gives φ_U.", sheet="ch5",
+          answer="phi_u", sign_note="in φ' = φ × ω_ie − ε an east gyro bias alone gives a negative φ_U",
+          derivation="φ_U = ∇_E tan L / g − ε_E / (Ω cos L)"),
+        E("ch5.lever-arm-acceleration", "09-Dynamic-Self-Alignment",
+          "Peak centripetal (lever-arm) acceleration |ω × (ω × r)| of an IMU lever_m above the roll axis of a ship "
+          "rolling with amplitude roll_amp_deg and period roll_period_s (self-study: 5 m, 10°, 8 s).",
+          "acceleration", _ch5_lever, 0.02, "|ω × (ω × r)| = ω² r for ω ⊥ r; ω peaks at θ_m 2π/T_r.", sheet="ch5",
+          answer="a_lever", sign_note="a magnitude is positive"),
         E("ch6.grey-development-coefficient", "10-Fault-Prediction-Data-and-Grey-Models",
           "Development coefficient a of GM(1,1) fitted to the series given (self-study: Liu Sifeng's example).",
           "dimensionless", _ch6_grey_a, 0.01,
@@ -860,6 +964,18 @@ def _exercises() -> dict[str, Exercise]:
           "estimate V given (self-study: F = H = P = R = 1, Q = 0.1, V = 6; β = 1).", "dimensionless",
           _ch6_fading, 0.01, "λ = max(1, tr N / tr M), N = V − HQHᵀ − βR, M = HFPFᵀHᵀ.", sheet="ch6",
           answer="lam"),
+        E("ch6.fusion-weight", "11-Fault-Prediction-Filters",
+          "Weight of estimate 1 in the minimum-variance fusion x = w x₁ + (1 − w) x₂ of two independent estimates "
+          "with 1σ sigma1_deg and sigma2_deg (self-study: 0.02°, 0.05°) — derive it first.", "dimensionless",
+          _ch6_fusion_weight, 0.01, "minimise w²σ₁² + (1 − w)²σ₂² over w.", sheet="ch6", answer="w1",
+          sign_note="a weight of a minimum-variance fusion is between 0 and 1",
+          derivation="w₁ = (1/σ₁²) / (1/σ₁² + 1/σ₂²)"),
+        E("ch6.nis-mean-std", "11-Fault-Prediction-Filters",
+          "Standard deviation of the K-step mean NIS of a consistent filter with m-dimensional innovations "
+          "(self-study: m = 2, K = 50) — derive it first.", "dimensionless", _ch6_nis_std, 0.01,
+          "whiten ν: the NIS is a sum of m squared independent unit normals; E z⁴ = 3.", sheet="ch6",
+          answer="sd_nis", sign_note="a standard deviation is positive", derivation="E NIS = m, Var NIS = 2m, "
+          "σ of the K-step mean = √(2m/K)"),
         E("ch4.uncompensated-coning", "08b-Coning-Error-Analysis",
           "Coning drift without compensation, one increment per update (self-study: α = 1°, Ψ = 5 Hz, T = 10 ms).",
           "rate", _ch4_uncompensated, 0.05, "½ Ω sin²α (1 − sin ΩT/(ΩT)) for one increment per update.",
@@ -867,14 +983,16 @@ def _exercises() -> dict[str, Exercise]:
         E("ch4.two-sample-residual", "08b-Coning-Error-Analysis",
           "Residual coning drift of the 2-sample optimal algorithm, same motion and T.",
           "rate", _ch4_residual, 0.05, "the residual grows as (ΩT)⁴ for two samples.", sheet="ch4",
-          answer="drift_2", sign="either", sign_note=_CONING_SIGN),
+          answer="drift_2", sign="either", sign_note=_CONING_SIGN,
+          derivation="drift = Ω sin²α [x − ½ sin 2x − (8/3) sin x sin²(x/2)] / (2x) ≈ α² Ω (Ωh)⁴/960, x = ΩT"),
         E("ch3.heading-from-east-bias", "07-Vehicle-Alignment",
           "Heading error of a static alignment at lat_align_deg from an east gyro bias eps_east "
           "(self-study: 45° N, 0.01 °/h).", "angle", _ch3_heading, 0.02, "ε_E / (ω_ie cos L).", sheet="ch3",
-          answer="dpsi"),
+          answer="dpsi", derivation="φ_E' = 0 with φ_N = 0: Ω cos L φ_U = ε_E"),
         E("ch3.level-from-accel-bias", "07-Vehicle-Alignment",
           "Level (tilt) error at lat_align_deg from a horizontal accelerometer bias accel_bias_ug "
-          "(self-study: 45° N, 100 µg).", "angle", _ch3_level, 0.02, "∇ / g.", sheet="ch3", answer="dtilt"),
+          "(self-study: 45° N, 100 µg).", "angle", _ch3_level, 0.02, "∇ / g.", sheet="ch3", answer="dtilt",
+          derivation="δv' = g φ + ∇ = 0 at steady state: φ = ∇/g"),
     ]
     return {ex.id: ex for ex in items}
 

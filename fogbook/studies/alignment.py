@@ -1,9 +1,11 @@
 """Simulated and real-record alignment runs for chapters 3 and 5 (Book §3.1–§3.3, §5.2–§5.5).
 
 Everything here drives :mod:`fogbook.alignment` with motions of :mod:`fogbook.sim` (``static``,
-``vehicle_sway``, ``ship_sway``) and the simulator's :class:`fogbook.sim.Imu` (FogSpec, AccelSpec)
-for the sensor errors, or with the shipped PSINS record. Truth attitudes come from the motion
-(``MotionTruth.q_bn``) and errors are :func:`fogbook.alignment.attitude_error` (rad, ENU).
+``vehicle_sway``, ``ship_sway``, ``moored_ship``) and the simulator's :class:`fogbook.sim.Imu` (FogSpec,
+AccelSpec) for the sensor errors, or with the shipped PSINS record. Truth attitudes come from the motion
+(``MotionTruth.q_bn``) and errors are :func:`fogbook.alignment.attitude_error` (rad, ENU). The moving-base
+studies (§5.4.1) use the 6-DOF moored ship :data:`SHIP_6DOF`; the hand-over study (§5.5) navigates on
+after the alignment (:func:`fogbook.strapdown.navigate`, :func:`fogbook.integration.loosely_coupled_batch`).
 """
 from __future__ import annotations
 
@@ -639,7 +641,8 @@ def six_dof_ship(duration: float, fs: float, *, lat: float = 34.0 * DEG, euler0=
         gen = np.random.default_rng(rng)
         spec.update(period=tuple(gen.uniform(6.0, 14.0, 3)), phase=tuple(gen.uniform(0, 2 * np.pi, 3)),
                     linear_period=tuple(gen.uniform(6.0, 14.0, 3)), linear_phase=tuple(gen.uniform(0, 2 * np.pi, 3)))
-    return moored_ship(duration, fs, lat, euler0=euler0, amplitude=to_si(np.asarray(spec["amplitude_deg"], float), "deg"),
+    return moored_ship(duration, fs, lat, euler0=euler0,
+                       amplitude=to_si(np.asarray(spec["amplitude_deg"], float), "deg"),
                        period=spec["period"], phase=spec["phase"],
                        linear_amplitude=linear * np.asarray(spec["linear_amplitude"], float),
                        linear_period=spec["linear_period"], linear_phase=spec["linear_phase"],

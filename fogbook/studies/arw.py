@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .._random import check_seeds
+from .._random import run_generators
 from .._random import rng as as_rng
 from ..arw import QUANTITIES, StaticErrorSigma, required_arw, static_error_sigma
 from ..sim import AccelSpec, FogDesign, FogSpec, Imu, static
@@ -114,15 +114,7 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
     n_runs sigma_hat^2 / sigma^2 ~ chi2(n_runs).
     """
     check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h")
-    if seeds is not None:
-        seeds = check_seeds(seeds, "seeds", None if n_runs is None else check_int(n_runs, "n_runs", minimum=2))
-        n_runs = len(seeds)
-        gens = [as_rng(s) for s in seeds]
-    else:
-        if n_runs is None:
-            raise ValueError("monte_carlo_static needs n_runs or seeds")
-        n_runs = check_int(n_runs, "n_runs", minimum=2)
-        gens = [as_rng(rng)] * n_runs
+    n_runs, gens, seeds = run_generators(rng, n_runs, seeds, what="monte_carlo_static")
     truth = static(duration, fs, latitude, euler=euler)
     imu = Imu(gyro=FogSpec(arw_deg_sqrt_h=arw_deg_sqrt_h), accel=AccelSpec())
     data = [imu.measure(truth, rng=g) for g in gens]

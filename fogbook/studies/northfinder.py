@@ -45,7 +45,7 @@ from typing import Sequence
 import numpy as np
 
 from .. import northfinder as nf
-from .._random import check_seeds, rng as as_rng
+from .._random import rng as as_rng, run_generators
 from ..denoise import ArNoiseModel
 from ..earth import check_angles_rad
 from ..sim import AccelSpec, FogSpec, Imu, ImuData, MotionTruth, allan_closed_form, field_in_body, static, turntable
@@ -396,15 +396,7 @@ def monte_carlo(scheme, heading: float, gyro, accel, dwell: float, latitude: flo
     then not used and ``n_runs`` may be None (when given it must equal ``len(seeds)``).
     """
     lat = nf.check_latitude(latitude)
-    if seeds is not None:
-        seeds = check_seeds(seeds, "seeds", None if n_runs is None else check_int(n_runs, "n_runs", minimum=2))
-        n_runs = len(seeds)
-        gens = [as_rng(s) for s in seeds]
-    else:
-        if n_runs is None:
-            raise ValueError("monte_carlo needs n_runs or seeds")
-        n_runs = check_int(n_runs, "n_runs", minimum=2)
-        gens = [as_rng(rng)] * n_runs
+    n_runs, gens, seeds = run_generators(rng, n_runs, seeds, what="monte_carlo")
     on_table = _check_layout(accel_on_table)
     if models is not None and not on_table:
         raise ValueError("models (the 12-state filter) need the accelerometers on the table (accel_on_table=True)")

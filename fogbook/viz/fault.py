@@ -14,7 +14,9 @@ import numpy as np
 from matplotlib.patches import FancyBboxPatch
 
 from ..fault import detection_statistics
-from ..studies.fault import BridgeDemo, DetectionScenario, DetectionStudy, StressChannels, detection_study
+from ..filters import chi2_bounds
+from ..studies.fault import (BridgeDemo, ConsistencyStudy, DetectionScenario, DetectionStudy, StressChannels,
+                             detection_study)
 from ..validate import check_positive
 from .explorer import Explorer, SliderSpec, widgets
 from .style import new_figure
@@ -27,6 +29,7 @@ __all__ = [
     "bridge_figure",
     "roc_figure",
     "tracking_figure",
+    "nees_figure",
     "ChoiceSpec",
     "DetectionResult",
     "DetectionExplorer",
@@ -163,6 +166,25 @@ def tracking_figure(t, truth, runs: dict, ylabel: str = "state"):
         ax.plot(t, est, lw=0.9, label=name)
     ax.set_xlabel("step")
     ax.set_ylabel(ylabel)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def nees_figure(study: ConsistencyStudy, prob: float = 0.95, labels: dict | None = None):
+    """Ensemble-mean NEES of each filter of a consistency study against time, with the two-sided ``prob`` band
+    of a consistent filter (chi-square of len(states) x R degrees of freedom over R; Book §6.4.1)."""
+    if not isinstance(study, ConsistencyStudy):
+        raise TypeError(f"study must be a ConsistencyStudy, got {type(study).__name__}")
+    labels = labels or {}
+    dof, r = len(study.states), study.err.shape[0]
+    lo, hi = chi2_bounds(dof, r, prob)
+    fig, ax = new_figure(figsize=(8, 3.4))
+    for m in study.runs:
+        ax.semilogy(study.t, study.nees(m).mean(axis=0), lw=1, label=labels.get(m, m))
+    ax.axhspan(lo, hi, color="0.85", zorder=0, label=f"{100 * prob:.0f} % band of a consistent filter ({r} runs)")
+    ax.axhline(dof, color="0.5", lw=0.6)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"mean NEES ({dof} states)")
     ax.legend(fontsize=7)
     return fig
 

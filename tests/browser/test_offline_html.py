@@ -25,8 +25,8 @@ def build(tmp_path_factory):
         new_code_cell("fig, ax = plt.subplots()\n_ = ax.plot([0, 1], [1, 0])\nplt.show()"),
         new_code_cell("w.FloatSlider(value=1.0, description='a slider with a long label (units)')"),
         new_code_cell("c = Claim('1.2', 'A claim with a rather long statement that must wrap on a narrow screen "
-                      "instead of pushing the table sideways.', 'a quantity', 'a condition', book_value=4, "
-                      "book_ref='eq. 1-4')\nprint(c.evaluate(4.0, within(4, rel=0.01)))"),
+                      "instead of pushing the table sideways.', 'a quantity', 'a condition', source='book-text', "
+                      "location='§1.2.2, eq. 1-4')\nprint(c.evaluate(4.0, within(4, rel=0.01, why='exact arithmetic')))"),
     ], metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
     nbformat.write(nb, nbs / f"{NAME}.ipynb")
     report = R.reproduce(nbs, root / "build", timeout=120, out=open(root / "log.txt", "w"))
