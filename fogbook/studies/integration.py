@@ -149,15 +149,8 @@ def gyro_model_navigation_study(n_runs: int = 1, *, sigma_deg_h: float = 0.5, tc
     check_positive(sigma_deg_h, "sigma_deg_h")
     check_positive(tc_s, "tc_s")
     gen = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
-    truth = driven(drive_segments(), fs, lat)
-    accel = AccelSpec(bias_ug=accel_bias_ug, vrw_ug_sqrt_hz=20.0)
-    gyro_markov = FogSpec(markov_sigma_deg_h=sigma_deg_h, markov_tc_s=tc_s, arw_deg_sqrt_h=arw_deg_sqrt_h)
-    sigma = to_si(sigma_deg_h, "deg/h")
-    att_sigma = (to_si(30.0, "arcsec"),) * 2 + (to_si(5.0, "arcmin"),)
-    cfgs = _configs(gyro_markov, accel, sigma, measure="posvel", att_sigma=att_sigma, vel_sigma=0.05,
-                    pos_sigma=3.0, accel_sigma=to_si(2 * accel_bias_ug, "ug"))
-    phi0 = np.array([to_si(20.0, "arcsec"), -to_si(20.0, "arcsec"), to_si(3.0, "arcmin")])
-    q0 = quat_multiply(quat_from_rotvec(-phi0), truth.q_bn[0])
+    truth, accel, gyro_markov, cfgs, q0 = _navigation_setup(sigma_deg_h, tc_s, fs, lat, arw_deg_sqrt_h,
+                                                            accel_bias_ug)
     keys = [(t, m) for t in TRUTHS for m in MODELS]
     out = {name: {k: [] for k in keys} for name in ("he", "hs", "pe", "ps", "nees")}
     r_m, r_n = radii(lat)
