@@ -178,6 +178,18 @@ def _markov_decay(model: str, tc: float, dt: float) -> float:
     return float(np.exp(-dt / tc)) if model == "markov" else 1.0
 
 
+def _fix_cycles(t_fix: np.ndarray, t0: float, T: float, m_total: int) -> tuple[np.ndarray, np.ndarray]:
+    """The INS cycle of each GNSS fix and which fixes fall inside the run (cycles 1..m_total); raises
+    ``ValueError`` when a fix is off a cycle boundary or the kept fixes do not increase."""
+    cyc = np.rint((t_fix - t0) / T).astype(int)
+    if np.any(np.abs(cyc * T - (t_fix - t0)) > 1e-6 * T):
+        raise ValueError("gnss.t must fall on INS cycle boundaries (multiples of n_samples * dt after t0)")
+    keep = (cyc > 0) & (cyc <= m_total)
+    if not np.all(np.diff(cyc[keep]) > 0):
+        raise ValueError("gnss.t must be increasing")
+    return cyc, keep
+
+
 def loosely_coupled(imu, gnss, att0, vel0, pos0, config: IntegrationConfig | None = None,
                     t0: float = 0.0, P0=None) -> IntegrationResult:
     """Loosely coupled INS/GNSS navigation with a 15-state error-state Kalman filter.
@@ -223,12 +235,7 @@ def loosely_coupled(imu, gnss, att0, vel0, pos0, config: IntegrationConfig | Non
     gvel = as_array(gnss.vel, "gnss.vel", shape=(t_fix.size, 3), ndim=2, finite=False)
     valid = np.asarray(gnss.valid, bool)
     m_total = dtheta.shape[0] // n
-    cyc = np.rint((t_fix - t0) / T).astype(int)
-    if np.any(np.abs(cyc * T - (t_fix - t0)) > 1e-6 * T):
-        raise ValueError("gnss.t must fall on INS cycle boundaries (multiples of n_samples * dt after t0)")
-    keep = (cyc > 0) & (cyc <= m_total)
-    if not np.all(np.diff(cyc[keep]) > 0):
-        raise ValueError("gnss.t must be increasing")
+    cyc, keep = _fix_cycles(t_fix, t0, T, m_total)
     cyc, t_fix, gpos, gvel, valid = cyc[keep], t_fix[keep], gpos[keep], gvel[keep], valid[keep]
 
     att0 = as_array(att0, "att0")
@@ -449,12 +456,7 @@ def loosely_coupled_batch(imus, gnss, att0, vel0, pos0, configs, t0: float = 0.0
     gvel = np.stack([as_array(g.vel, "gnss.vel", shape=(t_fix.size, 3), ndim=2, finite=False) for g in gnss])
     valid = np.stack([np.asarray(g.valid, bool) for g in gnss])
     m_total = dtheta.shape[1] // n
-    cyc = np.rint((t_fix - t0) / T).astype(int)
-    if np.any(np.abs(cyc * T - (t_fix - t0)) > 1e-6 * T):
-        raise ValueError("gnss.t must fall on INS cycle boundaries (multiples of n_samples * dt after t0)")
-    keep = (cyc > 0) & (cyc <= m_total)
-    if not np.all(np.diff(cyc[keep]) > 0):
-        raise ValueError("gnss.t must be increasing")
+    cyc, keep = _fix_cycles(t_fix, t0, T, m_total)
     cyc, t_fix, gpos, gvel, valid = cyc[keep], t_fix[keep], gpos[:, keep], gvel[:, keep], valid[:, keep]
 
     att0 = as_array(att0, "att0")

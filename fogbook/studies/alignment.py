@@ -65,6 +65,16 @@ __all__ = [
 METHODS = ("static", "sway", "inertial")
 
 
+def _run_generators(rng, n_runs: int, seeds) -> tuple[list[np.random.Generator], tuple[int, ...] | None]:
+    """``(generators, seeds)``: one generator per run, seeded ``seeds[k]`` when seeds are given (checked,
+    ``n_runs`` and ``rng`` unused), else ``n_runs`` runs drawing in turn from the one generator ``rng``."""
+    if seeds is not None:
+        seeds = check_seeds(seeds)
+        return [np.random.default_rng(s) for s in seeds], seeds
+    n_runs = check_int(n_runs, "n_runs", minimum=1)
+    return [np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng] * n_runs, None
+
+
 def run_method(name: str, dtheta, dv, dt, lat, *, history_step: float | None = None) -> al.AlignResult:
     """Run coarse method ``name`` (one of METHODS) on a record: static without the motion check,
     sway-compensated, or inertial-frame with the Wahba fit. ``history_step`` (s) spaces the attitude
@@ -125,12 +135,7 @@ def sway_window_study(durations=(30.0, 60.0, 120.0, 300.0), n_runs: int = 4, *, 
     attitude and rocking from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``); ``n_runs``
     and ``rng`` are then not used."""
     durations = as_array(durations, "durations", ndim=1, min_len=1)
-    if seeds is not None:
-        seeds = check_seeds(seeds)
-        gens = [np.random.default_rng(s) for s in seeds]
-    else:
-        n_runs = check_int(n_runs, "n_runs", minimum=1)
-        gens = [np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng] * n_runs
+    gens, seeds = _run_generators(rng, n_runs, seeds)
     errs, pred = [], []
     for gen in gens:
         e0 = np.array([gen.normal(0, 0.01), gen.normal(0, 0.01), gen.uniform(-np.pi, np.pi)])
@@ -476,12 +481,7 @@ def gyro_model_study(n_runs: int = 4, *, duration: float = 600.0, nav_time: floa
     ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
     motion, biases and noise from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``);
     ``n_runs`` and ``rng`` are then not used."""
-    if seeds is not None:
-        seeds = check_seeds(seeds)
-        gens = [np.random.default_rng(s) for s in seeds]
-    else:
-        n_runs = check_int(n_runs, "n_runs", minimum=1)
-        gens = [np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng] * n_runs
+    gens, seeds = _run_generators(rng, n_runs, seeds)
     truths, models = ("constant", "markov"), ("constant", "markov")
     herr = {(t, m): [] for t in truths for m in models}
     nees = {(t, m): [] for t in truths for m in models}
