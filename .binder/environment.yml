@@ -9,10 +9,10 @@ channels:
 dependencies:
   - python=3.11
   - pip
-  - numpy>=1.24
-  - scipy>=1.10
-  - matplotlib>=3.7
-  - control>=0.10,<0.11
+  - numpy>=2.0
+  - scipy>=1.13
+  - matplotlib>=3.8.4
+  - control>=0.10.1,<0.11
   - anyascii>=0.3
   # the `notebooks` extra
   - ipywidgets>=8.0
@@ -23,11 +23,15 @@ dependencies:
   - ipykernel>=6.25
   - jupyter-server-mathjax>=0.2.6
   - mistune>=2.0
+  - sphinx>=7.2
+  - numpydoc>=1.6
   # the `test` extra
   - pytest>=8.0
   - pytest-xdist>=3.5
   - statsmodels>=0.14
   - h5py>=3.0
+  - jsonschema>=4.0
+  - pyyaml>=6.0
   # the `course` extra (lecturers: fogbook course release through nbgrader, autograding a course)
   - nbgrader>=0.9
   - pip:
@@ -35,3 +39,4 @@ dependencies:
       - nbval>=0.11
       - allantools>=2019.9
       - rosbags>=0.10
+      - build>=1.0

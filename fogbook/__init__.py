@@ -16,5 +16,5 @@ only by the modules that need them, so ``import fogbook`` stays fast.
 from ._random import rng
 from . import units, validate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 __all__ = ["rng", "units", "validate", "__version__"]

@@ -33,7 +33,17 @@ EXTRAS = {
 
 
 class MissingExtraError(ImportError):
-    """An optional package of fogbook is not installed; the message names the extra that brings it."""
+    """An optional package of fogbook is not installed; the message names the extra that brings it.
+
+    Parameters
+    ----------
+    extra : str
+        The extra that brings the missing packages (a key of :data:`EXTRAS`).
+    what : str
+        What needs them, named in the message.
+    missing : sequence of str
+        The modules that are not installed.
+    """
 
     def __init__(self, extra: str, what: str, missing: list[str] | tuple[str, ...]) -> None:
         names = ", ".join(missing)
@@ -46,6 +56,18 @@ class MissingExtraError(ImportError):
 
 
 def _installed(module: str) -> bool:
+    """Whether ``module`` can be imported, without importing it.
+
+    Parameters
+    ----------
+    module : str
+        A module's dotted name.
+
+    Returns
+    -------
+    bool
+        False also when a parent package is missing or the module is half-imported.
+    """
     try:
         return importlib.util.find_spec(module) is not None
     except (ImportError, ValueError):      # a parent package missing, or a module left half-imported
@@ -55,7 +77,24 @@ def _installed(module: str) -> bool:
 def require_modules(extra: str, what: str, *modules: str) -> None:
     """Raise :class:`MissingExtraError` unless every one of ``modules`` can be imported (nothing is imported:
     a module-level check costs microseconds, so a module that needs an extra can fail at import with a clear
-    message while keeping its heavy imports inside the functions that use them)."""
+    message while keeping its heavy imports inside the functions that use them).
+
+    Parameters
+    ----------
+    extra : str
+        The extra that brings the modules (a key of :data:`EXTRAS`).
+    what : str
+        What needs them, named in the message.
+    *modules : str
+        Top-level module names.
+
+    Raises
+    ------
+    ValueError
+        If ``extra`` is not a known extra.
+    MissingExtraError
+        If a module is not installed.
+    """
     if extra not in EXTRAS:
         raise ValueError(f"unknown extra {extra!r} (known: {sorted(EXTRAS)})")
     missing = [m for m in modules if not _installed(m)]
@@ -64,7 +103,27 @@ def require_modules(extra: str, what: str, *modules: str) -> None:
 
 
 def import_optional(module: str, extra: str, what: str) -> ModuleType:
-    """Import ``module`` from the optional ``extra``; a clear :class:`MissingExtraError` when it is absent."""
+    """Import ``module`` from the optional ``extra``; a clear :class:`MissingExtraError` when it is absent.
+
+    Parameters
+    ----------
+    module : str
+        The module's dotted name.
+    extra : str
+        The extra that brings it.
+    what : str
+        What needs it, named in the message.
+
+    Returns
+    -------
+    types.ModuleType
+        The imported module.
+
+    Raises
+    ------
+    MissingExtraError
+        If it, or a package it needs, is not installed.
+    """
     require_modules(extra, what, module.split(".")[0])
     try:
         return importlib.import_module(module)

@@ -14,6 +14,18 @@ def rng(seed_or_generator=None) -> np.random.Generator:
     seed_or_generator : None, int, numpy.random.SeedSequence or numpy.random.Generator
         A Generator is returned as is (so state is shared with the caller); an int
         or SeedSequence seeds a new PCG64 generator; None gives fresh OS entropy.
+
+    Returns
+    -------
+    numpy.random.Generator
+        The generator.
+
+    Raises
+    ------
+    TypeError
+        If ``seed_or_generator`` is of another type (a bool too).
+    ValueError
+        If it is a negative int.
     """
     if isinstance(seed_or_generator, np.random.Generator):
         return seed_or_generator
@@ -34,6 +46,25 @@ def check_seeds(seeds, name: str = "seeds", n: int | None = None) -> tuple[int, 
 
     For the ``seeds=`` argument of the Monte Carlo studies: one seed per run, so that each run's value
     can enter an ensemble (:func:`fogbook.book.claims.seed_set`) under its own seed.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        The seeds given by the caller.
+    name : str, optional
+        Argument name used in error messages (default ``"seeds"``).
+    n : int, optional
+        The number of seeds required (one per run).
+
+    Returns
+    -------
+    tuple of int
+        The seeds.
+
+    Raises
+    ------
+    ValueError
+        If ``seeds`` is not a 1-D sequence of two or more whole seeds >= 0, not distinct, or not ``n`` long.
     """
     arr = np.asarray(seeds)
     if arr.ndim != 1 or arr.size < 2 or not (arr.dtype.kind in "iu") or np.any(arr < 0):
@@ -51,6 +82,28 @@ def run_generators(rng_=None, n_runs: int | None = None, seeds=None, *, what: st
 
     With ``seeds`` run k draws from its own generator seeded ``seeds[k]`` (``n_runs``, when given, must equal
     ``len(seeds)``); otherwise ``n_runs`` runs share the one generator ``rng_``, drawing in turn.
+
+    Parameters
+    ----------
+    rng_ : None, int, numpy.random.SeedSequence or numpy.random.Generator, optional
+        The shared generator (or its seed, see :func:`rng`) when no ``seeds`` are given.
+    n_runs : int, optional
+        The number of runs, >= 2.
+    seeds : sequence of int, optional
+        One seed per run (see :func:`check_seeds`).
+    what : str, optional
+        The study's name, for the error when neither ``n_runs`` nor ``seeds`` is given.
+
+    Returns
+    -------
+    tuple
+        ``(n_runs, generators, seeds)``: one generator per run (the same object ``n_runs`` times without
+        ``seeds``), and the seeds as a tuple or None.
+
+    Raises
+    ------
+    ValueError
+        If ``n_runs`` is not a whole number >= 2, it disagrees with ``len(seeds)``, or neither is given.
     """
     if seeds is not None:
         if n_runs is not None:

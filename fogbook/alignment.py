@@ -190,6 +190,13 @@ class AlignResult(_EndAttitude):
     duration: float
 
     def summary(self) -> str:
+        """One line: method, duration and the Euler angles (deg).
+
+        Returns
+        -------
+        str
+            The line.
+        """
         p, r, y = from_si(self.euler, "deg")
         return (f"{self.method} alignment over {self.duration:.1f} s: pitch {p:.4f} deg, roll {r:.4f} deg, "
                 f"yaw {y:.4f} deg")
@@ -236,6 +243,13 @@ class FineAlignResult(_EndAttitude):
         return self.sigma[-1, :3]
 
     def summary(self) -> str:
+        """One line: gyro model, end time, the Euler angles and the attitude 1-sigma.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         p, r, y = from_si(self.euler, "deg")
         s = from_si(self.attitude_sigma, "arcsec")
         return (f"fine alignment ({self.gyro_model} gyro model) to t = {self.t[-1]:.1f} s: pitch {p:.4f}, "
@@ -251,7 +265,8 @@ class SelfAlignResult(_EndAttitude):
     C_bn : (3, 3) final attitude; pitch, roll, yaw (rad) the same as Euler angles.
     t_end : time (s from the record start) the attitude refers to; navigation starts there.
     n_used : number of IMU samples consumed (navigation starts at sample n_used).
-    coarse : the coarse :class:`AlignResult`; fine : :class:`FineAlignResult` or None.
+    coarse : the coarse :class:`AlignResult`.
+    fine : :class:`FineAlignResult` or None.
     sigma : (3,) 1-sigma of the attitude error (rad) from the filter (NaN without fine alignment).
     gyro_bias, accel_bias : (3,) bias estimates (zeros without fine alignment).
     """
@@ -271,10 +286,26 @@ class SelfAlignResult(_EndAttitude):
         return quat_from_dcm(self.C_bn)
 
     def nav_covariance(self, pos_sigma=(0.0, 0.0, 0.0)) -> np.ndarray:
-        """(15, 15) initial covariance of the navigation that follows (Book §5.5 hand-over), in the order of
-        :data:`fogbook.ins_errors.STATE`: the fine filter's final covariance of [phi, dv, eps, nabla] with its
-        cross terms, and position variances ``pos_sigma`` (3,) [dL (rad), dlambda (rad), dh (m)] (the
-        alignment's position was given: default zero). Raises ``ValueError`` without a fine stage."""
+        """(15, 15) initial covariance of the navigation that follows (Book §5.5 hand-over).
+
+        In the order of :data:`fogbook.ins_errors.STATE`: the fine filter's final covariance of [phi, dv, eps, nabla]
+        with its cross terms, and the position variances.
+
+        Parameters
+        ----------
+        pos_sigma : (3,) array_like
+            1-sigma [dL (rad), dlambda (rad), dh (m)] (the alignment's position was given: default zero).
+
+        Returns
+        -------
+        numpy.ndarray
+            (15, 15) P0.
+
+        Raises
+        ------
+        ValueError
+            Without a fine stage.
+        """
         if self.fine is None or self.fine.P is None:
             raise ValueError("nav_covariance needs a fine (Kalman) stage: self_align(..., fine='kalman')")
         ps = as_array(pos_sigma, "pos_sigma", ndim=1, shape=(3,))
@@ -284,6 +315,13 @@ class SelfAlignResult(_EndAttitude):
         return P
 
     def summary(self) -> str:
+        """One line: the methods, the end time and the Euler angles (deg).
+
+        Returns
+        -------
+        str
+            The line.
+        """
         p, r, y = from_si(self.euler, "deg")
         return (f"self-alignment ({self.coarse.method} + {'kalman' if self.fine else 'none'}) at t = "
                 f"{self.t_end:.1f} s: pitch {p:.4f}, roll {r:.4f}, yaw {y:.4f} deg")
@@ -315,6 +353,13 @@ class GyroModelChoice:
     model: str
 
     def summary(self) -> str:
+        """One line: the AR(1) of the block means, the Allan minimum and the model chosen.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         tau = ", ".join("inf" if not np.isfinite(x) else f"{x:.0f}" for x in self.tau_s)
         return (f"AR(1) of {self.block_s:.0f}-s bias means: phi1 = {np.round(self.ar1, 3)}, tau = [{tau}] s; "
                 f"Allan minimum at {np.round(self.min_adev_tau_s, 0)} s; window {self.window_s:.0f} s -> {self.model}")
@@ -425,10 +470,13 @@ def coarse_align(f_b, w_b, lat) -> np.ndarray:
     -------
     C_bn : (3, 3) with rows u_E = (w x f)/|w x f|, u_N = u_U x u_E, u_U = f/|f| (body coordinates).
 
-    Raises ``ValueError`` when f is not about g, the rate is not about Earth rate (a moving or
-    turning record, or wrong units), the rate has (almost) no part across f (below 1 % of the horizontal
-    Earth rate W cos L, e.g. ``w_b = 0``: the east axis w x f, and with it the heading, is undetermined) or
-    lat is within 5 deg of a pole.
+    Raises
+    ------
+    ValueError
+        When f is not about g, the rate is not about Earth rate (a moving or turning record, or wrong units),
+        the rate has (almost) no part across f (below 1 % of the horizontal Earth rate W cos L, e.g.
+        ``w_b = 0``: the east axis w x f, and with it the heading, is undetermined) or lat is within 5 deg of
+        a pole.
     """
     f = as_array(f_b, "f_b", ndim=1, shape=(3,))
     w = as_array(w_b, "w_b", ndim=1, shape=(3,))
@@ -452,8 +500,25 @@ def coarse_align_errors(C_bn, accel_bias, gyro_bias, lat, g: float | None = None
     """First-order attitude errors [phi_E, phi_N, phi_U] (rad) of :func:`coarse_align` (Book §3.1.1).
 
     phi_E = -nabla_N/g, phi_N = nabla_E/g, phi_U = nabla_E tan L/g - eps_E/(W cos L), with
-    nabla^n = C_bn nabla^b and eps^n = C_bn eps^b; ``accel_bias`` (m/s^2) and ``gyro_bias``
-    (rad/s) in body axes; g defaults to normal gravity at lat.
+    nabla^n = C_bn nabla^b and eps^n = C_bn eps^b.
+
+    Parameters
+    ----------
+    C_bn : (3, 3) array_like
+        The attitude.
+    accel_bias : (3,) array_like
+        Accelerometer bias in body axes (m/s^2).
+    gyro_bias : (3,) array_like
+        Gyro bias in body axes (rad/s).
+    lat : float
+        Latitude (rad).
+    g : float, optional
+        Gravity; default normal gravity at lat.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) phi (rad).
     """
     C = as_array(C_bn, "C_bn", ndim=2, shape=(3, 3))
     lat = _check_lat(lat)
@@ -467,7 +532,17 @@ def coarse_align_errors(C_bn, accel_bias, gyro_bias, lat, g: float | None = None
 def attitude_error(C_bn, C_bn_true) -> np.ndarray:
     """phi (rad, ENU) with C_bn = (I - [phi x]) C_bn_true, exactly: phi = rotvec(C_bn_true C_bn^T).
 
-    Broadcasts over leading axes.
+    Parameters
+    ----------
+    C_bn : (..., 3, 3) array_like
+        The computed attitude.
+    C_bn_true : (..., 3, 3) array_like
+        The true attitude.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) phi; broadcasts over leading axes.
     """
     C = as_array(C_bn, "C_bn", shape=(3, 3))
     Ct = as_array(C_bn_true, "C_bn_true", shape=(3, 3))
@@ -490,6 +565,22 @@ def net_rotation_n(dtheta, dt, lat, C_bn) -> np.ndarray:
       sweeps — for a sway of amplitude a (rad) on two axes out of phase, angular frequency Omega, up to
       about a^2 Omega T / 2, which grows with T and remains when the net rotation itself is zero (0.05 deg
       on three axes at one 10-s period: 1.9e-5 rad over 60 s with Delta = 0, measured).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dt : float
+        Sample interval (s).
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    C_bn : (3, 3) array_like
+        Attitude body -> ENU (at the end of the record).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) Delta^n [E, N, U] (rad).
     """
     th = as_array(dtheta, "dtheta", ndim=2, shape=(None, 3))
     dt = check_positive(dt, "dt")
@@ -507,6 +598,20 @@ def net_rotation_heading_error(delta_n, duration, lat) -> float:
 
     the angle between the horizontal apparent Earth rate w_ie^n + Delta/T and north; first order
     -Delta_E / (T W cos L). The yaw estimate is off by -phi_U.
+
+    Parameters
+    ----------
+    delta_n : (3,) array_like
+        Net rotation Delta [E, N, U] (rad).
+    duration : float
+        Window length T (s).
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+
+    Returns
+    -------
+    float
+        phi_U (rad).
     """
     d = as_array(delta_n, "delta_n", ndim=1, shape=(3,))
     T = check_positive(duration, "duration")
@@ -541,7 +646,34 @@ def static_align(dtheta, dv, dt, lat, *, history_step: float = 10.0, check_motio
     With ``check_motion`` the record is screened: a 1-s mean gravity direction that wanders by
     more than 1e-2 rad from the mean raises ``ValueError`` (the base moves); more than 1e-3 rad
     warns that the sway corrupts the result (use :func:`sway_compensated_align` or
-    :func:`inertial_frame_align`). Raises for windows shorter than 10 s, NaN, or lat near a pole.
+    :func:`inertial_frame_align`).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    history_step : float
+        Spacing (s) of the attitude history; default 10 s.
+    check_motion : bool
+        Screen the record for motion (above) and check it with :func:`coarse_align`; default True.
+
+    Returns
+    -------
+    AlignResult
+        Method "static", the attitude at the end, its history and the window length.
+
+    Raises
+    ------
+    ValueError
+        If the gravity direction wanders by more than 1e-2 rad (with ``check_motion``); through the checks, if ``dv``
+        differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the window is shorter than 10 s, or ``lat`` is
+        within 5 deg of a pole, the record holds NaN, or (with ``check_motion``) :func:`coarse_align` refuses it.
     """
     dtheta, dv, dt = _check_record(dtheta, dv, dt, MIN_STATIC_S, "static_align")
     lat = _check_lat(lat)
@@ -635,6 +767,35 @@ def sway_heading_error(dtheta, dv, dt, lat, *, n_samples: int = 2, coning: str =
     the gyro sum's own coning term (see :func:`net_rotation_n`), and the vertical part of Delta, which does
     not move the heading. It assumes the sway's linear accelerations average out over ``level_window``;
     it is a first-order prediction, reliable below about 10 deg (above, it says only "large").
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    n_samples : int
+        Samples per coning-compensated update of the tracking (>= 1); default 2.
+    coning : {"optimal", "taylor"}
+        Coning coefficients (:data:`fogbook.attitude.KINDS`).
+    level_window : float
+        Length (s) of the first and last specific-force windows; default 20 s.
+
+    Returns
+    -------
+    float
+        Predicted phi_U (rad).
+
+    Raises
+    ------
+    ValueError
+        Through the checks, if ``dv`` differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the window is shorter
+        than 10 s, or ``lat`` is within 5 deg of a pole, ``n_samples``, ``coning`` or ``level_window`` is invalid, or
+        the mean specific force is not about g.
     """
     dtheta, dv, dt = _check_record(dtheta, dv, dt, MIN_STATIC_S, "sway_heading_error")
     lat = _check_lat(lat)
@@ -671,6 +832,39 @@ def sway_compensated_align(dtheta, dv, dt, lat, *, n_samples: int = 2, coning: s
     (:func:`sway_heading_error`) and a heading error above 0.2 deg warns: it appears when the window is not
     a whole number of sway periods (or the vehicle settled), and is then tens of degrees for a sway of
     0.05 deg. Raises like :func:`static_align` (but accepts sway of any size: the rotation is tracked).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    n_samples : int
+        Samples per coning-compensated update of the tracking (>= 1); default 2.
+    coning : {"optimal", "taylor"}
+        Coning coefficients (:data:`fogbook.attitude.KINDS`).
+    level_window : float
+        Length (s) of the specific-force average at the end of the window; default 20 s.
+    history_step : float
+        Spacing (s) of the attitude history; default 10 s.
+    check_heading : bool
+        Predict the net-rotation heading error and warn above 0.2 deg; default True.
+
+    Returns
+    -------
+    AlignResult
+        Method "sway-compensated", the attitude at the end, its history and the window length.
+
+    Raises
+    ------
+    ValueError
+        Through the checks, if ``dv`` differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the window is shorter
+        than 10 s, or ``lat`` is within 5 deg of a pole, an option is invalid, or the mean specific force is not about
+        g.
     """
     dtheta, dv, dt = _check_record(dtheta, dv, dt, MIN_STATIC_S, "sway_compensated_align")
     lat = _check_lat(lat)
@@ -714,7 +908,21 @@ def inertial_gravity_velocity(t, lat, h: float = 0.0) -> np.ndarray:
     """V^in0(t) = integral_0^t C_n^in0(tau) [0, 0, g] dtau (m/s), closed form (Book §5.2.1).
 
     C_n^in0(tau) = exp([w tau x]) with w = w_ie^n = [0, W cos L, W sin L]:
-    V = [t I + (1 - cos Wt)/W^2 [w x] + (t - sin(Wt)/W)/W^2 [w x]^2] [0, 0, g]. Returns (..., 3).
+    V = [t I + (1 - cos Wt)/W^2 [w x] + (t - sin(Wt)/W)/W^2 [w x]^2] [0, 0, g].
+
+    Parameters
+    ----------
+    t : array_like
+        Times since the start (s), any shape (...).
+    lat : float
+        Latitude (rad).
+    h : float
+        Height (m) for normal gravity; default 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) V^in0(t) (m/s).
     """
     t = as_array(t, "t")
     lat = float(earth.check_enu_latitude(lat, "lat"))
@@ -756,7 +964,21 @@ def inertial_gravity_position(t, lat, h: float = 0.0) -> np.ndarray:
     """P^in0(t) = integral_0^t V^in0(tau) dtau (m), the position-level gravity vector, closed form (Book §5.2.1
     integrated once more):
 
-    P = [t^2/2 I + (t - sin(Wt)/W)/W^2 [w x] + (t^2/2 - (1 - cos Wt)/W^2)/W^2 [w x]^2] [0, 0, g]. Returns (..., 3).
+    P = [t^2/2 I + (t - sin(Wt)/W)/W^2 [w x] + (t^2/2 - (1 - cos Wt)/W^2)/W^2 [w x]^2] [0, 0, g].
+
+    Parameters
+    ----------
+    t : array_like
+        Times since the start (s), any shape (...).
+    lat : float
+        Latitude (rad).
+    h : float
+        Height (m) for normal gravity; default 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) P^in0(t) (m).
     """
     t = as_array(t, "t")
     lat = float(earth.check_enu_latitude(lat, "lat"))
@@ -861,6 +1083,53 @@ def inertial_frame_align(dtheta, dv, dt, lat, *, h: float = 0.0, n_samples: int 
     rates, g units); warns when the gyros and the accelerometers
     disagree on the tilt by more than 10 x, or a still base turns at more than 3 x Earth rate
     horizontally (dtheta in degrees reads 57.3 x, rates given as increments 1/dt x).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    h : float
+        Height (m) for normal gravity; default 0.
+    n_samples : int
+        Samples per coning-compensated cycle, 1..5 (1: no coning compensation); default 2.
+    coning : {"optimal", "taylor"}
+        Coning coefficients (:data:`fogbook.attitude.KINDS`).
+    fit : {"two-point", "wahba"}
+        Double vector at split * t and t, or the least-squares rotation over all instants.
+    split : float
+        Earlier instant of the two-point fit as a fraction of t, in [0.05, 0.95]; default 0.5.
+    history_step : float
+        Spacing (s) of the attitude history; default 5 s.
+    min_time : float
+        Shortest window (s) and start of the history; default :data:`MIN_INERTIAL_S` (30 s).
+    observation : {"velocity", "position"}
+        Observation vectors V or P = integral V.
+    offset : bool
+        Estimate the initial velocity (and displacement) with the rotation; needs ``fit="wahba"``.
+    lowpass : float, optional
+        Length (s) of the three cascaded moving averages; None: no filter.
+    lever_arm : (3,) array_like, optional
+        IMU offset from the rotation centre (m, body axes); None: not compensated.
+
+    Returns
+    -------
+    AlignResult
+        Method "inertial-frame (...)" naming the options, the attitude at the end, its history and the
+        window length.
+
+    Raises
+    ------
+    ValueError
+        If ``n_samples`` > 5, ``offset`` is given without ``fit="wahba"``, or ``lowpass`` leaves less than 10 s of
+        filtered data; through the checks, if ``dv`` differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the
+        window is shorter than ``min_time``, or ``lat`` is within 5 deg of a pole, the mean specific force is not g
+        within 5 %, or an option is out of range.
     """
     min_time = check_positive(min_time, "min_time")
     dtheta, dv, dt = _check_record(dtheta, dv, dt, min_time, "inertial_frame_align")
@@ -956,15 +1225,27 @@ def _interval_kernels(C_b, dV_i, t_mid, w_n, per: int):
 
 @dataclass(frozen=True)
 class VelocityDisturbance:
-    """Second-order (damped-oscillator) model of the periodic velocity of a moving base, per ENU axis, for
-    the fine alignment (Book §5.3 on the base of §5.4.1: a moored ship's heave, surge and sway).
+    """Second-order (damped-oscillator) model of the periodic velocity of a moving base, per ENU axis.
 
-    Per axis the IMU's true velocity u (m/s) is the output of  p' = u,  u' = -w0^2 p - 2 zeta w0 u + w
-    (w white, PSD q = 4 zeta w0 sigma^2, so u is stationary with 1-sigma ``sigma`` and p, the displacement,
-    with sigma / w0): a band of power around the natural period ``period`` = 2 pi / w0 (s) and none at
-    zero frequency, where the alignment's own signals live. ``sigma`` : (3,) or scalar (m/s);
-    ``damping`` zeta (0.05–2; the default 0.5 spreads the model over about a factor 2 in period, for a
-    sea of several periods).
+    For the fine alignment (Book §5.3 on the base of §5.4.1: a moored ship's heave, surge and sway). Per axis the
+    IMU's true velocity u (m/s) is the output of  p' = u,  u' = -w0^2 p - 2 zeta w0 u + w (w white, PSD
+    q = 4 zeta w0 sigma^2, so u is stationary with 1-sigma ``sigma`` and p, the displacement, with sigma / w0):
+    a band of power around the natural period and none at zero frequency, where the alignment's own signals live.
+
+    Attributes
+    ----------
+    period : float
+        Natural period 2 pi / w0 (s).
+    sigma : (3,) tuple or float
+        1-sigma of u per axis (m/s), >= 0.
+    damping : float
+        zeta (0.05–2; the default 0.5 spreads the model over about a factor 2 in period, for a sea of several
+        periods).
+
+    Raises
+    ------
+    ValueError
+        For a negative sigma (or a period or damping out of range).
     """
 
     period: float
@@ -984,7 +1265,19 @@ class VelocityDisturbance:
         return np.broadcast_to(np.asarray(self.sigma, float), (3,)).copy()
 
     def model(self):
-        """F (6, 6), G (6, 3), Qc (3, 3) and the stationary P0 (6, 6) of the states [p_E, u_E, p_N, u_N, p_U, u_U]."""
+        """The model's state space.
+
+        Returns
+        -------
+        F : (6, 6) numpy.ndarray
+            Dynamics of the states [p_E, u_E, p_N, u_N, p_U, u_U].
+        G : (6, 3) numpy.ndarray
+            Noise input.
+        Qc : (3, 3) numpy.ndarray
+            Noise PSD.
+        P0 : (6, 6) numpy.ndarray
+            Stationary covariance.
+        """
         w0 = 2.0 * math.pi / self.period
         z = float(self.damping)
         s = self.sigma_vector
@@ -1008,7 +1301,43 @@ def estimate_velocity_disturbance(dtheta, dv, dt, lat, C_bn, *, h: float = 0.0, 
     V^in0(t) ~ u^n(t) - u(0), is the base's velocity (minus its lever-arm part, removed when ``lever_arm``
     is given), plus a slow polynomial from the attitude error, which a quadratic per axis takes off. Its
     RMS per ENU axis is ``sigma`` (at least ``min_sigma``) and its mean period 2 pi sqrt(<u^2> / <u'^2>)
-    over the three axes the ``period``.
+    over the three axes the ``period`` (clipped to [4 n dt, T/3]).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    C_bn : (3, 3) array_like
+        Attitude body -> ENU at the end of the record.
+    h : float
+        Height (m) for normal gravity; default 0.
+    n_samples : int
+        Samples per coning-compensated cycle (>= 1); default 2.
+    coning : {"optimal", "taylor"}
+        Coning coefficients (:data:`fogbook.attitude.KINDS`).
+    lever_arm : (3,) array_like, optional
+        IMU offset from the rotation centre (m, body axes), whose velocity is removed; None: not removed.
+    damping : float
+        Damping ratio of the returned model; default 0.5.
+    min_sigma : float
+        Lower bound of ``sigma`` (m/s); default 1e-3.
+
+    Returns
+    -------
+    VelocityDisturbance
+        The measured period and sigma with ``damping``.
+
+    Raises
+    ------
+    ValueError
+        Through the checks, if ``dv`` differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the window is shorter
+        than 30 s, or ``lat`` is within 5 deg of a pole, or an argument is out of range.
     """
     dtheta, dv, dt = _check_record(dtheta, dv, dt, MIN_INERTIAL_S, "estimate_velocity_disturbance")
     lat = _check_lat(lat)
@@ -1082,6 +1411,69 @@ def fine_align(dtheta, dv, dt, lat, C_bn0, *, h: float = 0.0, t0: float = 0.0, n
     sense the Earth rate, the heading is unobservable); ``arw`` <= 1e-3 rad/sqrt(s) (3.4 deg/sqrt(h): the
     300-s mean rate would be as uncertain as the Earth rate); ``accel_bias_sigma`` <= 0.98 m/s^2 (0.1 g);
     ``vrw`` <= 0.01 m/s/sqrt(s) (about 1000 ug/sqrt(Hz)).
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    C_bn0 : (3, 3) array_like
+        Coarse attitude body -> ENU at the record start.
+    h : float
+        Height (m); default 0.
+    t0 : float
+        Time (s) of the record start (the filter times start there); default 0.
+    n_samples : int
+        Samples per coning-compensated cycle (>= 1); default 2.
+    coning : {"optimal", "taylor"}
+        Coning coefficients (:data:`fogbook.attitude.KINDS`).
+    kf_step : float
+        Filter interval (s); the record must be at least 2 kf_step long; default 1 s.
+    gyro_model : {"constant", "markov"}
+        Gyro bias model: random constant or first-order Markov.
+    gyro_tc : float
+        Markov correlation time (s), used with ``gyro_model="markov"``; default 300 s.
+    arw : float
+        Gyro angle random walk (rad/sqrt(s)), >= 0.
+    vrw : float
+        Accelerometer velocity random walk (m/s/sqrt(s)), >= 0.
+    gyro_bias_sigma : float
+        Initial (and Markov steady-state) 1-sigma of the gyro bias (rad/s); default 0.01 deg/h.
+    accel_bias_sigma : float
+        Initial 1-sigma of the accelerometer bias (m/s^2); default 1e-3.
+    att_sigma : (3,) array_like
+        Initial 1-sigma of phi [E, N, U] (rad).
+    vel_noise : float
+        1-sigma of the zero-velocity measurement noise (m/s), > 0; default 0.01.
+    g : float, optional
+        Gravity (m/s^2); None: normal gravity at ``lat``, ``h``.
+    lever_arm : (3,) array_like, optional
+        Lever arm r (m, body axes); None: none (or 0 as the prior with ``estimate_lever_arm``).
+    estimate_lever_arm : bool
+        Add three states for the lever-arm error; default False.
+    lever_arm_sigma : float
+        Prior 1-sigma (m) of those states; default 1 m.
+    disturbance : VelocityDisturbance, optional
+        Model of the base's periodic velocity (six more states); None: none.
+
+    Returns
+    -------
+    FineAlignResult
+        Attitude, 1-sigma, bias estimates and histories, the final covariance.
+
+    Raises
+    ------
+    TypeError
+        If ``disturbance`` is not a :class:`VelocityDisturbance` (or None).
+    ValueError
+        If ``gyro_bias_sigma``, ``arw``, ``accel_bias_sigma`` or ``vrw`` is above its plausibility bound; through the
+        checks, if ``dv`` differs from ``dtheta`` in shape, ``dt`` is not in (0, 1] s, the window is shorter than 2
+        kf_step, or ``lat`` is within 5 deg of a pole, or another argument is out of range.
     """
     kf_step = check_positive(kf_step, "kf_step")
     dtheta, dv, dt = _check_record(dtheta, dv, dt, 2 * kf_step, "fine_align")
@@ -1232,6 +1624,50 @@ def fine_align_batch(dtheta, dv, dt, lat, C_bn0, *, h: float = 0.0, t0: float = 
     ``dtheta``, ``dv`` : (R, N, 3), the same dt and N for every run; ``C_bn0`` (3, 3) or (R, 3, 3);
     ``lever_arm`` None, (3,) or (R, 3); ``disturbance`` None, one :class:`VelocityDisturbance` or a
     sequence of R. The other parameters are those of :func:`fine_align`, shared. Returns R results.
+
+    Parameters
+    ----------
+    dtheta : (R, N, 3) array_like
+        Gyro angle increments per sample (rad), body axes, of R runs.
+    dv : (R, N, 3) array_like
+        Velocity increments per sample (m/s), the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    C_bn0 : (3, 3) or (R, 3, 3) array_like
+        Coarse attitude at the record start, shared or per run.
+    h, t0, n_samples, coning, kf_step : float, float, int, str, float
+        As in :func:`fine_align`.
+    arw, vrw, gyro_bias_sigma, accel_bias_sigma : float
+        As in :func:`fine_align` (the gyro model is the random constant).
+    att_sigma : (3,) array_like
+        Initial 1-sigma of phi (rad).
+    vel_noise : float
+        1-sigma of the zero-velocity measurement noise (m/s).
+    g : float, optional
+        Gravity (m/s^2); None: normal gravity.
+    lever_arm : (3,) or (R, 3) array_like, optional
+        Lever arm (m, body axes), shared or per run.
+    estimate_lever_arm : bool
+        Add three lever-arm states.
+    lever_arm_sigma : float
+        Prior 1-sigma (m) of those states.
+    disturbance : VelocityDisturbance or sequence of VelocityDisturbance, optional
+        One model for every run, or one per run.
+
+    Returns
+    -------
+    list of FineAlignResult
+        One result per run.
+
+    Raises
+    ------
+    ValueError
+        If ``dv`` differs from ``dtheta`` in shape; through the checks, for a record or an argument
+        :func:`fine_align` refuses (the plausibility bounds are not applied here).
+    TypeError
+        If ``disturbance`` is neither a :class:`VelocityDisturbance` nor a sequence of R of them.
     """
     dtheta = as_array(dtheta, "dtheta", ndim=3, shape=(None, None, 3))
     dv = as_array(dv, "dv", ndim=3, shape=(None, None, 3))
@@ -1388,6 +1824,49 @@ def self_align(dtheta, dv, dt, lat, *, duration: float | None = None, coarse: st
     linear motion); ``lever_arm`` (3,) m is compensated in both stages; ``disturbance`` is a
     :class:`VelocityDisturbance` for the fine filter, or ``"estimate"``: measured from the coarse window
     by :func:`estimate_velocity_disturbance` with the coarse attitude.
+
+    Parameters
+    ----------
+    dtheta : (N, 3) array_like
+        Gyro angle increments per sample (rad), body axes.
+    dv : (N, 3) array_like
+        Velocity increments per sample (m/s), body axes, the shape of ``dtheta``.
+    dt : float
+        IMU sample interval (s), at most 1 s.
+    lat : float
+        Latitude (rad), |lat| <= :data:`MAX_LATITUDE`.
+    duration : float, optional
+        Length (s) of the window used; None: the whole record.
+    coarse : {"inertial", "static", "sway"}
+        Coarse method.
+    fine : {"kalman"} or None
+        Fine stage, or None for none.
+    coarse_time : float
+        Length (s) of the coarse stage; default 60 s.
+    h : float
+        Height (m); default 0.
+    n_samples : int
+        Samples per coning-compensated cycle (>= 1); default 2.
+    coarse_options : dict, optional
+        Options of :func:`inertial_frame_align` (only with ``coarse="inertial"``).
+    lever_arm : (3,) array_like, optional
+        Lever arm (m, body axes), compensated in both stages.
+    disturbance : VelocityDisturbance or "estimate", optional
+        Velocity-disturbance model of the fine filter.
+    **fine_options
+        Further keyword arguments of :func:`fine_align`.
+
+    Returns
+    -------
+    SelfAlignResult
+        The hand-over attitude, time, samples used, both stages, sigma and bias estimates.
+
+    Raises
+    ------
+    ValueError
+        If ``duration`` is longer than the record, no time (2 s) is left for the fine stage, ``coarse_options``
+        are given without ``coarse="inertial"``, or ``disturbance`` is a string other than "estimate"; through
+        the checks and the stages, for an invalid record or argument.
     """
     check_choice(coarse, "coarse", _COARSE)
     if fine is not None:
@@ -1439,6 +1918,38 @@ def navigate_after_alignment(result: SelfAlignResult, dtheta, dv, dt, pos0, *, c
     (on a moving base — heave, surge, sway, lever arm — the IMU is not at rest at the hand-over).
     ``nav_options`` go to ``navigate`` (``n_samples``, ``vertical`` ...); the record is cut to a multiple
     of its ``n_samples`` (default 2).
+
+    Parameters
+    ----------
+    result : SelfAlignResult
+        The alignment.
+    dtheta : (N, 3) array_like
+        The whole record's gyro angle increments (rad); navigation uses them from ``result.n_used`` on.
+    dv : (N, 3) array_like
+        The whole record's velocity increments (m/s).
+    dt : float
+        Sample interval (s).
+    pos0 : array_like
+        Initial position, as :func:`fogbook.strapdown.navigate` takes it.
+    compensate_bias : bool
+        Subtract the fine stage's bias estimates; default False.
+    velocity : {"zero", "filter"}
+        Initial velocity: zero, or the fine filter's last velocity.
+    **nav_options
+        Further keyword arguments of :func:`fogbook.strapdown.navigate`.
+
+    Returns
+    -------
+    NavResult
+        The navigation from ``result.t_end``.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not a :class:`SelfAlignResult`.
+    ValueError
+        If ``velocity="filter"`` without a fine stage; through the checks, for an unknown ``velocity``, bad shapes
+        or ``dt`` <= 0.
     """
     if not isinstance(result, SelfAlignResult):
         raise TypeError(f"result must be a SelfAlignResult, got {type(result).__name__}")
@@ -1477,6 +1988,28 @@ def choose_gyro_model(rate, fs: float, window_s: float, *, block_s: float = 10.0
     white-noise records 3-4 windows long (and on all shorter ones). Rises at tau < ``block_s`` (a sway's
     hump) are not a bias model. The AR(1) times are reported beside it; on a disturbed record the block
     means are dominated by the motion, so they are evidence only on still data.
+
+    Parameters
+    ----------
+    rate : (n, 3) array_like
+        Gyro output (rad/s) of a still record.
+    fs : float
+        Sampling rate (Hz).
+    window_s : float
+        Alignment window (s).
+    block_s : float
+        Averaging block (s) of the AR(1) series; default 10 s.
+
+    Returns
+    -------
+    GyroModelChoice
+        The evidence and the model ("markov", "constant" or "undecided").
+
+    Raises
+    ------
+    ValueError
+        If ``rate`` holds fewer than 20 blocks; through the checks, for a wrong shape or a non-positive ``fs``,
+        ``window_s`` or ``block_s``.
     """
     x = as_array(rate, "rate", ndim=2, shape=(None, 3))
     fs = check_positive(fs, "fs")

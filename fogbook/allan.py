@@ -1,8 +1,10 @@
-"""Allan variance of gyro output and identification of its noise terms (Book §1.2).
+r"""Allan variance of gyro output and identification of its noise terms (Book §1.2).
 
 The Allan variance of a rate signal Omega(t) at cluster time tau is (eq. 1-1)
 
-    sigma^2(tau) = 1/2 < (Omega_bar_{k+1}(tau) - Omega_bar_k(tau))^2 >
+.. math::
+
+    \sigma^2(\tau) = \tfrac{1}{2} \langle (\bar\Omega_{k+1}(\tau) - \bar\Omega_k(\tau))^2 \rangle
 
 where Omega_bar_k is the mean rate over the k-th cluster of length tau. With the
 integrated angle x_j = sum_{i<j} Omega_i / fs (x_0 = 0) and tau = m / fs this is
@@ -20,10 +22,12 @@ loop per tau.
 
 Its link to the two-sided rate PSD S(f) is eq. 1-2,
 
-    sigma^2(tau) = 4 int_0^inf S(f) sin^4(pi f tau) / (pi f tau)^2 df,
+.. math::
+
+    \sigma^2(\tau) = 4 \int_0^\infty S(f) \frac{\sin^4(\pi f \tau)}{(\pi f \tau)^2} \, df,
 
 which gives the closed forms of the seven FOG noise terms (§1.2.2) implemented
-here (all in rate units, SI inside):
+here (all in rate units, SI inside)::
 
     quantisation   3 Q^2 / tau^2                                  (eq. 1-12)
     angle RW       N^2 / tau                                      (eq. 1-4)
@@ -157,7 +161,13 @@ class AllanResult:
         return None if self.unit is None else quantity_of_unit(self.unit)
 
     def summary(self) -> str:
-        """Fixed-format table: tau, adev and its interval, clusters, noise exponent."""
+        """Fixed-format table: tau, adev and its interval, clusters, noise exponent.
+
+        Returns
+        -------
+        str
+            The table.
+        """
         unit = self.unit or "input unit"
         lines = [f"Allan deviation ({'overlapping' if self.overlapping else 'non-overlapping'}), "
                  f"{self.n_samples} samples at {self.fs:g} Hz, {100 * self.confidence:.1f}% intervals, {unit}",
@@ -167,19 +177,44 @@ class AllanResult:
         return "\n".join(lines)
 
     def book_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Book §1.2.3 bounds adev * (1 -/+ delta), delta = 1/sqrt(2(N/m - 1))."""
+        """Book §1.2.3 bounds adev * (1 -/+ delta), delta = 1/sqrt(2(N/m - 1)).
+
+        Returns
+        -------
+        low, high : numpy.ndarray
+            The bounds at each tau.
+        """
         return self.adev * (1.0 - self.book_delta), self.adev * (1.0 + self.book_delta)
 
 
 def averaging_factors(n_samples: int, taus="octave", fs: float = 1.0, *, overlapping: bool = True) -> np.ndarray:
     """Averaging factors m (samples per cluster) for a record of ``n_samples`` rate samples.
 
-    ``taus``: "octave" (m = 1, 2, 4, ...), "decade" (1, 2, 4, 10, 20, 40, ...), "all"
-    (every m), an int k (k log-spaced values, rounded and de-duplicated) or an array
-    of tau in seconds (rounded to whole samples m = round(tau fs), duplicates
-    removed; a tau shorter than one sample or too long for the record raises).
-    Only m leaving at least 2 second differences are kept (overlapping:
-    N + 1 - 2m >= 2; non-overlapping: floor(N/m) - 1 >= 2).
+    Only m leaving at least 2 second differences are kept (overlapping: N + 1 - 2m >= 2; non-overlapping:
+    floor(N/m) - 1 >= 2).
+
+    Parameters
+    ----------
+    n_samples : int
+        Rate samples N in the record.
+    taus : str, int or array_like
+        "octave" (m = 1, 2, 4, ...), "decade" (1, 2, 4, 10, 20, 40, ...), "all" (every m), an int k (k
+        log-spaced values, rounded and de-duplicated) or an array of tau in seconds (rounded to whole samples
+        m = round(tau fs), duplicates removed).
+    fs : float
+        Sampling rate (Hz).
+    overlapping : bool
+        For the overlapping estimator.
+
+    Returns
+    -------
+    numpy.ndarray
+        The factors m, increasing.
+
+    Raises
+    ------
+    ValueError
+        For too few samples, or a tau shorter than one sample or too long for the record.
     """
     n = check_int(n_samples, "n_samples", minimum=1)
     fs = check_positive(fs, "fs")
@@ -391,7 +426,20 @@ def _all_sums(data: np.ndarray, fs: float, kind: str, ms: np.ndarray, overlappin
 
 
 def book_relative_error(n_samples: int, m) -> np.ndarray:
-    """Book §1.2.3 relative error of the Allan deviation, 1/sqrt(2 (N/m - 1))."""
+    """Book §1.2.3 relative error of the Allan deviation, 1/sqrt(2 (N/m - 1)).
+
+    Parameters
+    ----------
+    n_samples : int
+        Samples N in the record.
+    m : array_like
+        Samples per cluster.
+
+    Returns
+    -------
+    numpy.ndarray
+        delta at each m.
+    """
     m = np.asarray(m, dtype=float)
     return 1.0 / np.sqrt(2.0 * (n_samples / m - 1.0))
 
@@ -406,6 +454,25 @@ def edf_overlapping(n_phase: int, m, alpha) -> np.ndarray:
     Flicker rate at m = 1 is 2 (N-2)^2 / (2.3 N - 4.9) (some transcriptions, e.g.
     allantools' ``edf_simple``, drop the square and give edf < 1 for any N; Greenhall's
     exact edf agrees with the squared form to 3 %).
+
+    Parameters
+    ----------
+    n_phase : int
+        Integrated-signal points, N + 1.
+    m : array_like
+        Averaging factors.
+    alpha : array_like
+        Rate-noise exponents, each 2, 0, -1 or -2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The equivalent degrees of freedom at each m.
+
+    Raises
+    ------
+    ValueError
+        For an exponent other than 2, 0, -1, -2.
     """
     N = float(n_phase)
     m = np.asarray(m, dtype=float)
@@ -442,6 +509,25 @@ def edf_nonoverlapping(n_terms, alpha, m=None) -> np.ndarray:
     structure function of continuous 1/f noise, rho_l = (D(l+1) - 2 D(l) + D(l-1))
     / (2 D(1)). For white rate noise this is 2M^2/(3M - 1), fewer than the M the
     book's delta assumes.
+
+    Parameters
+    ----------
+    n_terms : array_like
+        Differences M of neighbouring cluster means.
+    alpha : array_like
+        Rate-noise exponents, each 2, 0, -1 or -2.
+    m : array_like, optional
+        Samples per cluster (for rate random walk); None takes the large-m limit.
+
+    Returns
+    -------
+    numpy.ndarray
+        The equivalent degrees of freedom.
+
+    Raises
+    ------
+    ValueError
+        For an exponent other than 2, 0, -1, -2.
     """
     M = np.atleast_1d(np.asarray(n_terms, dtype=float))
     alpha = np.broadcast_to(np.asarray(alpha), M.shape)
@@ -469,6 +555,18 @@ def noise_alpha_from_slope(taus, avar) -> np.ndarray:
 
     mu <= -1.5 -> 2 (quantisation), <= -0.5 -> 0 (ARW), <= 0.5 -> -1 (bias
     instability), else -2 (RRW / ramp). A single point is taken as ARW.
+
+    Parameters
+    ----------
+    taus : array_like
+        Cluster times (s).
+    avar : array_like
+        Allan variances at ``taus``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The exponent at each tau.
     """
     taus = np.asarray(taus, dtype=float)
     avar = np.asarray(avar, dtype=float)
@@ -516,6 +614,23 @@ def bias_function_b1(n, mu) -> np.ndarray:
     mu = -2 white angle noise (B1 -> 2/3), -1 white rate / ARW (B1 = 1), 0 flicker rate
     / bias instability, +1 rate random walk (B1 = n/2). These hold for cluster means of
     continuous-time noise (many samples per cluster).
+
+    Parameters
+    ----------
+    n : int or array_like
+        Number of cluster means, >= 2.
+    mu : float or array_like
+        Exponent of avar ~ tau^mu.
+
+    Returns
+    -------
+    numpy.ndarray
+        B1(n, mu).
+
+    Raises
+    ------
+    ValueError
+        If n < 2.
     """
     n = np.asarray(n, dtype=float)
     mu = np.asarray(mu, dtype=float)
@@ -537,6 +652,21 @@ def noise_alpha_b1(cluster_sums: np.ndarray) -> int:
     The observed ratio (standard variance / non-overlapping Allan variance of the cluster
     means) is compared with B1(n, mu) of each candidate noise; the nearest one in log
     ratio (boundaries at the geometric means of neighbouring candidates) wins.
+
+    Parameters
+    ----------
+    cluster_sums : (n,) numpy.ndarray
+        Sums (or means) of n >= 3 consecutive clusters.
+
+    Returns
+    -------
+    int
+        The rate-noise exponent alpha (2, 0, -1 or -2).
+
+    Raises
+    ------
+    ValueError
+        For fewer than 3 clusters.
     """
     y = np.asarray(cluster_sums, dtype=float)
     n = y.size
@@ -562,6 +692,18 @@ def noise_alpha_lag1(rate, ms) -> np.ndarray:
     longest well-resolved tau is not accepted (the longer tau keeps that one): in a sum
     of power-law noises the dominant exponent can only redden as tau grows, and a
     handful of clusters read as white angle noise would give a wildly optimistic interval.
+
+    Parameters
+    ----------
+    rate : (N,) array_like
+        The rate record.
+    ms : array_like
+        Averaging factors.
+
+    Returns
+    -------
+    numpy.ndarray
+        The exponent at each m (2, 0, -1 or -2).
     """
     rate = np.asarray(rate, dtype=float)
     ms = np.asarray(ms, dtype=np.int64)
@@ -598,8 +740,26 @@ def _resolve_alpha(noise, taus: np.ndarray, rate_for_id: np.ndarray, ms: np.ndar
 
 
 def quantity_of_unit(unit: str) -> str:
-    """"rate of turn" for a gyro unit (:data:`GYRO_UNITS`), "specific force" for an
-    accelerometer unit (:data:`ACCEL_UNITS`); any other unit is a ``ValueError``."""
+    """The quantity a unit measures.
+
+    Parameters
+    ----------
+    unit : str
+        A unit string.
+
+    Returns
+    -------
+    str
+        "rate of turn" for a gyro unit (:data:`GYRO_UNITS`), "specific force" for an accelerometer unit
+        (:data:`ACCEL_UNITS`).
+
+    Raises
+    ------
+    TypeError
+        If ``unit`` is not a string.
+    ValueError
+        For any other unit.
+    """
     if not isinstance(unit, str):
         raise TypeError(f"unit must be a string such as 'deg/h' or 'm/s^2', got {type(unit).__name__}")
     if unit in GYRO_UNITS:
@@ -638,6 +798,8 @@ def allan_deviation(
         Cluster times, see :func:`averaging_factors`.
     overlapping : bool
         Overlapping (default, better confidence) or non-overlapping estimator.
+    input : {"rate", "increment", "angle"}
+        What ``rate`` holds (see ``rate``).
     confidence : float
         Two-sided probability of the chi-square interval (default 0.683, 1 sigma).
     noise : "auto" | "quantization" | "arw" | "bias_instability" | "rrw" | int | array
@@ -666,6 +828,14 @@ def allan_deviation(
     Returns
     -------
     AllanResult, or a tuple of them for (N, k) input.
+
+    Raises
+    ------
+    TypeError
+        If ``overlapping`` is not a bool.
+    ValueError
+        For a record with no column or too few samples, bad taus, an unknown unit, or ``valid``/``breaks``
+        with ``input="angle"``.
     """
     check_choice(input, "input", ("rate", "angle", "increment"))
     if unit is not None:
@@ -820,6 +990,27 @@ def allan_variance_reference(rate, fs: float, m: int, *, overlapping: bool = Tru
     Non-overlapping clusters start at 0, m, 2m, ...; overlapping ones at every sample
     (the difference then pairs the clusters starting at j and j + m). A plain loop over
     clusters: slow, readable, the reference the fast :func:`allan_deviation` is tested against.
+
+    Parameters
+    ----------
+    rate : (N,) array_like
+        Rate samples.
+    fs : float
+        Sampling rate (Hz).
+    m : int
+        Samples per cluster (tau = m / fs).
+    overlapping : bool
+        Overlapping clusters (else non-overlapping).
+
+    Returns
+    -------
+    float
+        The Allan variance (rate unit squared).
+
+    Raises
+    ------
+    ValueError
+        If the record has fewer than 2m samples.
     """
     data = as_array(rate, "rate", ndim=1, min_len=3)
     check_positive(fs, "fs")
@@ -855,6 +1046,29 @@ def bias_stability(rate, fs: float, smoothing: float = 10.0, *, valid=None, brea
     With ``valid`` (bool, per sample) and ``breaks`` (sample indices where a new stretch starts, as in
     :func:`allan_deviation`) the windows are laid out from the start of each stretch, a window's mean
     is that of its valid samples, and windows with fewer than 90 % of them valid are not used.
+
+    Parameters
+    ----------
+    rate : (N,) array_like
+        Static rate record.
+    fs : float
+        Sampling rate (Hz).
+    smoothing : float
+        Window length (s).
+    valid : (N,) bool array_like, optional
+        Samples to use.
+    breaks : sequence of int
+        Sample indices where a new stretch starts.
+
+    Returns
+    -------
+    float
+        B_s in the unit of ``rate``.
+
+    Raises
+    ------
+    ValueError
+        If ``smoothing`` is shorter than a sample, or fewer than 2 windows fit the (valid) record.
     """
     data = as_array(rate, "rate", ndim=1, min_len=2)
     fs = check_positive(fs, "fs")
@@ -895,12 +1109,38 @@ def _tau(tau) -> np.ndarray:
 
 
 def avar_quantization(tau, Q: float) -> np.ndarray:
-    """Quantisation noise, eq. 1-12: 3 Q^2 / tau^2 (Q in angle units, e.g. rad)."""
+    """Quantisation noise, eq. 1-12: 3 Q^2 / tau^2.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    Q : float
+        Quantisation coefficient (angle units, e.g. rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
+    """
     return 3.0 * check_nonnegative(Q, "Q") ** 2 / _tau(tau) ** 2
 
 
 def avar_arw(tau, N: float) -> np.ndarray:
-    """Angle random walk, eq. 1-4: N^2 / tau (N in rad/sqrt(s))."""
+    """Angle random walk, eq. 1-4: N^2 / tau.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    N : float
+        ARW coefficient (rad/sqrt(s)).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
+    """
     return check_nonnegative(N, "N") ** 2 / _tau(tau)
 
 
@@ -931,6 +1171,20 @@ def avar_bias_instability(tau, B: float, f0: float) -> np.ndarray:
     bracket (the IEEE Std 952 form) it equals the integral, and the book's absolute-value
     bars are redundant since the integrand is non-negative.
     Tends to (2 ln2/pi) B^2 for tau >> 1/f0.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    B : float
+        Bias instability coefficient (rad/s).
+    f0 : float
+        Cut-off frequency (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
     """
     B = check_nonnegative(B, "B")
     f0 = check_positive(f0, "f0")
@@ -939,17 +1193,54 @@ def avar_bias_instability(tau, B: float, f0: float) -> np.ndarray:
 
 
 def avar_bias_instability_flat(B: float) -> float:
-    """Flat part of eq. 1-6: (2 ln 2 / pi) B^2, i.e. sigma = 0.664 B."""
+    """Flat part of eq. 1-6: (2 ln 2 / pi) B^2, i.e. sigma = 0.664 B.
+
+    Parameters
+    ----------
+    B : float
+        Bias instability coefficient (rad/s).
+
+    Returns
+    -------
+    float
+        The Allan variance of the flat part ((rad/s)^2).
+    """
     return (BIAS_INSTABILITY_FACTOR * check_nonnegative(B, "B")) ** 2
 
 
 def avar_rrw(tau, K: float) -> np.ndarray:
-    """Rate random walk, eq. 1-8: K^2 tau / 3 (K in rad/s/sqrt(s))."""
+    """Rate random walk, eq. 1-8: K^2 tau / 3.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    K : float
+        RRW coefficient (rad/s/sqrt(s)).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
+    """
     return check_nonnegative(K, "K") ** 2 * _tau(tau) / 3.0
 
 
 def avar_ramp(tau, R: float) -> np.ndarray:
-    """Rate ramp, eq. 1-10: R^2 tau^2 / 2 (R in rad/s^2)."""
+    """Rate ramp, eq. 1-10: R^2 tau^2 / 2.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    R : float
+        Rate ramp (rad/s^2).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
+    """
     return check_nonnegative(R, "R") ** 2 * _tau(tau) ** 2 / 2.0
 
 
@@ -970,11 +1261,24 @@ def _markov_shape(x: np.ndarray) -> np.ndarray:
 def avar_markov(tau, sigma: float, tc: float) -> np.ndarray:
     """First-order Gauss-Markov rate noise, eq. 1-14.
 
-    ``sigma`` is the process standard deviation and ``tc`` its correlation time;
-    the book's amplitude is q_c = sigma sqrt(2/tc) (autocorrelation
-    q_c^2 Tc/2 e^{-|t|/Tc}), so (q_c Tc)^2 = 2 sigma^2 tc and
+    The book's amplitude is q_c = sigma sqrt(2/tc) (autocorrelation q_c^2 Tc/2 e^{-|t|/Tc}), so
+    (q_c Tc)^2 = 2 sigma^2 tc and
     sigma^2(tau) = (q_c Tc)^2/tau [1 - Tc/(2 tau)(3 - 4 e^{-tau/Tc} + e^{-2 tau/Tc})].
     Limits: (q_c Tc)^2/tau for tau >> Tc (eq. 1-15), q_c^2 tau/3 for tau << Tc (1-16).
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    sigma : float
+        The process standard deviation (rad/s).
+    tc : float
+        Its correlation time (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
     """
     sigma = check_nonnegative(sigma, "sigma")
     tc = check_positive(tc, "tc")
@@ -984,7 +1288,22 @@ def avar_markov(tau, sigma: float, tc: float) -> np.ndarray:
 
 
 def avar_sinusoid(tau, amplitude: float, freq: float) -> np.ndarray:
-    """Sinusoidal rate A sin(2 pi f t): A^2 sin^4(pi f tau) / (pi f tau)^2 (Book §1.2.2)."""
+    """Sinusoidal rate A sin(2 pi f t): A^2 sin^4(pi f tau) / (pi f tau)^2 (Book §1.2.2).
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    amplitude : float
+        A (rad/s).
+    freq : float
+        f (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
+    """
     a = check_nonnegative(amplitude, "amplitude")
     f = check_positive(freq, "freq")
     u = np.pi * f * _tau(tau)
@@ -996,6 +1315,22 @@ def avar_from_psd(tau, psd, f_max: float, *, f_min: float = 0.0) -> np.ndarray:
 
     Integrates in u = pi f tau, splitting at multiples of pi so every piece is smooth:
     sigma^2(tau) = 4/(pi tau) int S(u/(pi tau)) sin^4 u / u^2 du.
+
+    Parameters
+    ----------
+    tau : array_like
+        Cluster times (s).
+    psd : callable
+        f (Hz) -> two-sided rate PSD (rate unit squared per Hz).
+    f_max : float
+        Upper end of the integral (Hz).
+    f_min : float
+        Lower end (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan variance at ``tau`` (rate unit squared).
     """
     f_max = check_positive(f_max, "f_max")
     f_min = check_nonnegative(f_min, "f_min")
@@ -1057,19 +1392,37 @@ class FitError(ValueError):
 class TermEstimate:
     """One identified noise term.
 
-    ``value``/``sigma`` are in the input's unit system (rate unit times s^power,
-    e.g. (deg/h)*sqrt(s) for N when the input is deg/h); ``value_si``/``sigma_si`` in
-    SI (``unit_si``); ``value_datasheet``/``sigma_datasheet`` in ``unit_datasheet``
-    (gyro: arcsec, deg/sqrt(h), deg/h, deg/h/sqrt(h), deg/h^2; accelerometer: m/s,
-    m/s/sqrt(h), ug, ug/sqrt(h), ug/h). ``interval_si``/``interval_datasheet`` are the
-    two-sided intervals at the fit's confidence. ``active`` is False for a term the
-    data do not support (``value`` 0, the interval then an upper limit, ``note`` says why).
-    ``upper_limit`` is True for a term the fit found but does not report as a value (its
-    interval (0, high) is then an upper limit): it rests on fewer than three taus (where it is a
-    quarter of the model or more), or the data
-    outside the fitted range fall significantly below its floor (``note`` says which taus).
-    ``tau_range`` is the (min, max) tau in s where this term is at least half of the
-    fitted model (None if nowhere); ``z`` the coefficient in units of its standard error.
+    Attributes
+    ----------
+    name : str
+        The term ("quantization", "arw", "bias_instability", ...).
+    value, sigma : float
+        Estimate and standard error in the input's unit system (rate unit times s^power, e.g. (deg/h)*sqrt(s)
+        for N when the input is deg/h).
+    value_si, sigma_si : float
+        The same in SI (``unit_si``).
+    unit_si : str
+        The SI unit.
+    value_datasheet, sigma_datasheet : float
+        The same in ``unit_datasheet``.
+    unit_datasheet : str
+        Gyro: arcsec, deg/sqrt(h), deg/h, deg/h/sqrt(h), deg/h^2; accelerometer: m/s, m/s/sqrt(h), ug,
+        ug/sqrt(h), ug/h.
+    tau_range : (float, float) or None
+        The (min, max) tau in s where this term is at least half of the fitted model (None if nowhere).
+    active : bool
+        False for a term the data do not support (``value`` 0, the interval then an upper limit, ``note``
+        says why).
+    interval_si, interval_datasheet : (float, float)
+        The two-sided intervals at the fit's confidence.
+    z : float
+        The coefficient in units of its standard error.
+    note : str
+        Why a term is inactive or an upper limit.
+    upper_limit : bool
+        True for a term the fit found but does not report as a value (its interval (0, high) is then an
+        upper limit): it rests on fewer than three taus (where it is a quarter of the model or more), or the
+        data outside the fitted range fall significantly below its floor (``note`` says which taus).
     """
 
     name: str
@@ -1090,13 +1443,30 @@ class TermEstimate:
     upper_limit: bool = False
 
     def in_unit(self, unit: str) -> tuple[float, float, float]:
-        """(value, low, high) in another unit of the same dimension (e.g. "ug/sqrt(Hz)" for a VRW)."""
+        """(value, low, high) in another unit of the same dimension (e.g. "ug/sqrt(Hz)" for a VRW).
+
+        Parameters
+        ----------
+        unit : str
+            A :mod:`fogbook.units` unit string.
+
+        Returns
+        -------
+        (float, float, float)
+            Value and interval in ``unit``.
+        """
         f = _unit_factor(unit) if unit in _EXTRA_FACTORS else UNITS[check_choice(unit, "unit", tuple(UNITS))]
         lo, hi = self.interval_si
         return self.value_si / f, lo / f, hi / f
 
     def to_dict(self) -> dict:
-        """Plain-JSON description (floats, strings, lists)."""
+        """Plain-JSON description (floats, strings, lists).
+
+        Returns
+        -------
+        dict
+            The fields by name.
+        """
         return {"name": self.name, "active": self.active, "value_si": _num(self.value_si),
                 "sigma_si": _num(self.sigma_si), "interval_si": [_num(v) for v in self.interval_si],
                 "unit_si": self.unit_si, "value": _num(self.value_datasheet),
@@ -1115,18 +1485,43 @@ def _num(v: float):
 class NoiseFit:
     """Result of :func:`fit_noise_terms` (Book §1.2.4).
 
-    ``terms`` maps each candidate term to its :class:`TermEstimate`; ``coefficients``
-    the avar coefficients C_k (input units) of the model; ``tau_range`` the (min, max)
-    tau the model was fitted over and claims to describe; ``chi2_reduced`` its reduced
-    chi-square there; ``residuals`` (one per tau of the Allan result) the data minus the
-    model in log(avar), in units of the estimator's standard deviation; ``describes``
-    whether the model describes the curve over ``tau_range`` (chi2_reduced <= the limit
-    and no residual or term above the data by more than 3 sigma); ``dropped`` why terms
-    were left out or are upper limits; ``message`` the warning text ("" when none): a
-    disturbance or non-stationarity outside the fitted range; ``note`` a quiet remark
-    (the sensor's filter roll-off at short tau, expected); ``left_out`` the tau ranges
-    outside the fit, each a dict with "taus" (low, high) and "kind" ("roll-off",
-    "disturbance" at short tau, "non-stationary" at long tau).
+    Attributes
+    ----------
+    terms : dict of str to TermEstimate
+        Each candidate term.
+    coefficients : dict of str to float
+        The avar coefficients C_k (input units) of the model.
+    markov_tc, sine_freq : float or None
+        Correlation time (s) of a Markov term and frequency (Hz) of a sinusoid, when fitted.
+    taus, weights : numpy.ndarray
+        The taus fitted and their weights.
+    chi2_reduced : float
+        Reduced chi-square over ``tau_range``.
+    rate_unit : str
+        The input's rate unit.
+    quantity : str
+        "rate of turn" or "specific force".
+    tau_range : (float, float)
+        The (min, max) tau the model was fitted over and claims to describe.
+    residuals : numpy.ndarray or None
+        One per tau of the Allan result: the data minus the model in log(avar), in units of the estimator's
+        standard deviation.
+    all_taus, adev : numpy.ndarray or None
+        Every tau of the Allan result and its deviation.
+    describes : bool
+        Whether the model describes the curve over ``tau_range`` (chi2_reduced <= the limit and no residual or
+        term above the data by more than 3 sigma).
+    dropped : dict or None
+        Why terms were left out or are upper limits.
+    message : str
+        The warning text ("" when none): a disturbance or non-stationarity outside the fitted range.
+    confidence : float
+        Confidence of the terms' intervals.
+    note : str
+        A quiet remark (the sensor's filter roll-off at short tau, expected).
+    left_out : tuple of dict
+        The tau ranges outside the fit, each with "taus" (low, high) and "kind" ("roll-off", "disturbance" at
+        short tau, "non-stationary" at long tau).
     """
 
     terms: dict[str, TermEstimate]
@@ -1153,21 +1548,62 @@ class NoiseFit:
         return self.terms[name]
 
     def term_avar(self, name: str, tau) -> np.ndarray:
-        """Allan variance of one fitted term at ``tau`` (input units)."""
+        """Allan variance of one fitted term at ``tau`` (input units).
+
+        Parameters
+        ----------
+        name : str
+            The term.
+        tau : array_like
+            Cluster times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            Its Allan variance.
+        """
         t = _tau(tau)
         c = self.coefficients[name]
         return c * _design_column(name, t, self.markov_tc, self.sine_freq)
 
     def model_avar(self, tau) -> np.ndarray:
-        """Total fitted Allan variance at ``tau``."""
+        """Total fitted Allan variance at ``tau``.
+
+        Parameters
+        ----------
+        tau : array_like
+            Cluster times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            The model's Allan variance (input units squared).
+        """
         return sum(self.term_avar(k, tau) for k in self.coefficients)
 
     def model_adev(self, tau) -> np.ndarray:
-        """Total fitted Allan deviation at ``tau``."""
+        """Total fitted Allan deviation at ``tau``.
+
+        Parameters
+        ----------
+        tau : array_like
+            Cluster times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            The model's Allan deviation (input units).
+        """
         return np.sqrt(self.model_avar(tau))
 
     def table(self) -> str:
-        """Fixed-format table of the terms in datasheet units with their intervals."""
+        """Fixed-format table of the terms in datasheet units with their intervals.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"term {'value':>11s} {'+/- 1 sigma':>11s}  {100 * self.confidence:.0f}% interval"
                  f"{'':13s} unit           tau range"]
         for t in self.terms.values():
@@ -1181,7 +1617,13 @@ class NoiseFit:
         return "\n".join(lines)
 
     def summary(self) -> str:
-        """The terms, the goodness of fit, why terms were dropped, and data against model per tau."""
+        """The terms, the goodness of fit, why terms were dropped, and data against model per tau.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lo, hi = self.tau_range
         head = (f"noise fit ({self.quantity}, data in {self.rate_unit}) over tau {lo:.3g}-{hi:.3g} s: "
                 f"reduced chi2 {self.chi2_reduced:.2f}, "
@@ -1202,7 +1644,13 @@ class NoiseFit:
         return "\n".join(parts)
 
     def to_dict(self) -> dict:
-        """Plain-JSON description of the fit."""
+        """Plain-JSON description of the fit.
+
+        Returns
+        -------
+        dict
+            The fit's fields and its terms' :meth:`TermEstimate.to_dict`.
+        """
         return {"quantity": self.quantity, "rate_unit": self.rate_unit,
                 "tau_range_s": [_num(v) for v in self.tau_range], "chi2_reduced": _num(self.chi2_reduced),
                 "describes": self.describes, "confidence": self.confidence,
@@ -1452,6 +1900,34 @@ def fit_noise_terms(
         (``allan_deviation(..., unit=...)``); must agree with it otherwise.
     findings : the record check's findings for this channel (``check_record(...).for_channel(name)``),
         named in the warning when taus are left out; None when the record was not checked.
+
+    auto_range : bool
+        Choose the tau range the model describes when it does not describe the whole curve.
+    strict : bool
+        Raise :class:`FitError` instead of warning when no range is described.
+    significance : float
+        Standard errors from zero below which a power-law term is dropped.
+    max_chi2 : float
+        Largest reduced chi-square a described range may have.
+    confidence : float
+        Two-sided probability of the terms' intervals.
+    min_decades : float
+        Shortest automatic tau range (decades).
+
+    Returns
+    -------
+    NoiseFit
+        The terms, the model and how well it describes the curve.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not an AllanResult.
+    ValueError
+        For repeated or no terms, an Allan variance that is zero everywhere, too few points for the terms, or
+        a ``rate_unit`` that disagrees with the result's.
+    FitError
+        With ``strict``, when no tau range is described.
     """
     if not isinstance(result, AllanResult):
         raise TypeError(f"result must be an AllanResult, got {type(result).__name__}")
@@ -1757,9 +2233,13 @@ def _coef_factor(k: str, tc: float | None) -> float:
 class SlopeReadoff:
     """Graphical read-off of the noise terms (Book §1.2.2).
 
-    ``values`` in the input's unit system (like :class:`TermEstimate.value`),
-    ``tau_used`` the (min, max) tau of the points whose local slope matched the
-    term's (None when no part of the curve has that slope: the term is absent).
+    Attributes
+    ----------
+    values : dict of str to float
+        Q, N, B, K, R in the input's unit system (like :attr:`TermEstimate.value`); nan for an absent term.
+    tau_used : dict of str to (float, float) or None
+        The (min, max) tau of the points whose local slope matched each term's (None when no part of the
+        curve has that slope: the term is absent).
     """
 
     values: dict[str, float]
@@ -1778,6 +2258,23 @@ def slope_readoff(result: AllanResult, *, slope_tol: float = 0.15) -> SlopeReado
     log adev = s log tau + c (c averaged over those points); the coefficient is the
     asymptote at tau = sqrt(3) (Q), 1 (N), 3 (K), sqrt(2) (R) seconds. B is the
     minimum of the curve divided by 0.664. Terms with no matching points are nan.
+
+    Parameters
+    ----------
+    result : AllanResult
+        The Allan curve.
+    slope_tol : float
+        Largest difference of a point's local slope from the term's.
+
+    Returns
+    -------
+    SlopeReadoff
+        The read-off values.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not an AllanResult.
     """
     if not isinstance(result, AllanResult):
         raise TypeError(f"result must be an AllanResult, got {type(result).__name__}")
@@ -1809,11 +2306,28 @@ _STABILITY_UNIT = {"rate of turn": "deg/h", "specific force": "ug"}
 class AxisNoise:
     """Noise analysis of one sensor axis: the Allan curve, the fit, the GJB bias stabilities.
 
-    ``bias_stability_10s`` / ``bias_stability_100s`` are in ``stability_unit`` (deg/h for
-    a gyro, ug for an accelerometer); nan when the record is shorter than two windows.
-    ``findings`` are the record check's findings for this axis (:func:`fogbook.data.check_record`),
-    ``excluded`` the number of its samples left out and ``breaks`` the sample indices where a new
-    stretch began (gaps, steps).
+    Attributes
+    ----------
+    name : str
+        The axis ("gyro_x", ...).
+    quantity : str
+        "rate of turn" or "specific force".
+    unit : str
+        Unit of the data.
+    allan : AllanResult
+        The Allan curve.
+    fit : NoiseFit
+        The fitted noise terms.
+    bias_stability_10s, bias_stability_100s : float
+        GJB 2426A bias stabilities in ``stability_unit``; nan when the record is shorter than two windows.
+    stability_unit : str
+        deg/h for a gyro, ug for an accelerometer.
+    findings : tuple
+        The record check's findings for this axis (:func:`fogbook.data.check_record`).
+    excluded : int
+        Samples left out.
+    breaks : tuple of int
+        Sample indices where a new stretch began (gaps, steps).
     """
 
     name: str
@@ -1834,6 +2348,13 @@ class AxisNoise:
         return not any(f.severity == "error" and f.kind in ("unit", "kind", "dead") for f in self.findings)
 
     def to_dict(self) -> dict:
+        """Plain-JSON description of the axis (curve, fit, stabilities, findings).
+
+        Returns
+        -------
+        dict
+            The fields by name.
+        """
         a = self.allan
         return {"name": self.name, "quantity": self.quantity, "unit": self.unit, "trusted": self.trusted,
                 "excluded_samples": int(self.excluded), "breaks": [int(b) for b in self.breaks],
@@ -1850,8 +2371,23 @@ class AxisNoise:
 class ImuNoiseReport:
     """Per-axis Allan curves, fitted noise terms with intervals and GJB bias stabilities.
 
-    ``table()`` is fixed-format text, ``to_dict()`` plain Python (no DataFrame),
-    ``to_json()`` the same as JSON; the figure is :func:`fogbook.viz.allan.plot_noise_report`.
+    ``table()`` is fixed-format text, ``to_dict()`` plain Python (no DataFrame), ``to_json()`` the same as
+    JSON; the figure is :func:`fogbook.viz.allan.plot_noise_report`.
+
+    Attributes
+    ----------
+    axes : tuple of AxisNoise
+        One per analysed axis.
+    fs : float
+        The sampling rate analysed (Hz).
+    n_samples : int
+        Samples in the record.
+    source : str
+        Where the record came from (a file name).
+    check : fogbook.recordcheck.RecordCheck or None
+        The record check, when run.
+    skipped : tuple of (str, str)
+        Channels not analysed, with why.
     """
 
     axes: tuple[AxisNoise, ...]
@@ -1868,6 +2404,13 @@ class ImuNoiseReport:
         raise KeyError(f"no axis {name!r}; axes: {[a.name for a in self.axes]}")
 
     def table(self) -> str:
+        """Fixed-format text: the record, the check's findings and each axis's terms and stabilities.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"IMU noise report{' of ' + self.source if self.source else ''}: {self.n_samples} samples at "
                  f"{self.fs:g} Hz ({self.n_samples / self.fs:.0f} s)"]
         if self.check is not None:
@@ -1905,15 +2448,41 @@ class ImuNoiseReport:
         return "\n".join(lines)
 
     def summary(self) -> str:
+        """The same as :meth:`table`.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return self.table()
 
     def to_dict(self) -> dict:
+        """Plain Python description of the report (no DataFrame).
+
+        Returns
+        -------
+        dict
+            Source, rate, samples, check, skipped channels and axes.
+        """
         return {"source": self.source, "fs_hz": self.fs, "n_samples": self.n_samples,
                 "check": None if self.check is None else self.check.to_dict(),
                 "skipped": [{"name": n, "why": w} for n, w in self.skipped],
                 "axes": [a.to_dict() for a in self.axes]}
 
     def to_json(self, indent: int | None = 2) -> str:
+        """:meth:`to_dict` as JSON.
+
+        Parameters
+        ----------
+        indent : int or None
+            JSON indentation.
+
+        Returns
+        -------
+        str
+            The JSON text.
+        """
         return json.dumps(self.to_dict(), indent=indent, allow_nan=False)
 
 
@@ -1934,6 +2503,38 @@ def analyse_axis(name: str, data, fs: float, unit: str, *, overlapping: bool = T
     and ``findings`` come from :func:`fogbook.data.check_record`: the Allan sums and the bias
     stabilities leave the invalid samples out and never straddle a break, and the fit's messages
     name the findings.
+
+    Parameters
+    ----------
+    name : str
+        The axis name.
+    data : (N,) array_like
+        The axis's samples (rate or specific force).
+    fs : float
+        Sampling rate (Hz).
+    unit : str
+        Unit of ``data``.
+    overlapping : bool
+        Overlapping Allan estimator.
+    taus : str, int or array_like
+        Cluster times (:func:`averaging_factors`).
+    terms : sequence of str
+        Candidate power-law terms of the fit.
+    confidence : float
+        Probability of the Allan intervals.
+    overwrite : bool
+        Use ``data`` as the working array.
+    valid : (N,) bool array_like, optional
+        Samples to use.
+    breaks : sequence of int
+        Sample indices where a new stretch begins.
+    findings : sequence, optional
+        The record check's findings for this axis.
+
+    Returns
+    -------
+    AxisNoise
+        The axis's analysis.
     """
     quantity = quantity_of_unit(unit)
     n = np.shape(data)[0]
@@ -1986,6 +2587,39 @@ def imu_noise_report(record, *, overlapping: bool = True, taus="octave",
     and tau range chosen from the data), and the GJB 2426A bias stability at 10 s and 100 s. A
     :class:`FitWarning` names the axes whose curve the model does not describe over the whole tau
     range (a filter roll-off at short tau is only a note).
+
+    Parameters
+    ----------
+    record : ImuRecord, ImuData or rate record
+        The record (see above).
+    overlapping : bool
+        Overlapping Allan estimator.
+    taus : str, int or array_like
+        Cluster times (:func:`averaging_factors`).
+    terms : sequence of str
+        Candidate power-law terms of the fit.
+    confidence : float
+        Probability of the Allan intervals.
+    source : str
+        Where the record came from, for the report.
+    check : bool
+        Run the record check first.
+    strict : bool
+        Refuse a record the check finds a problem in.
+    ranges : mapping or sequence, optional
+        Output ranges of the sensors (samples at them are saturation).
+
+    Returns
+    -------
+    ImuNoiseReport
+        The report.
+
+    Raises
+    ------
+    ValueError
+        If the record has no gyro or accelerometer column, or no channel can be analysed.
+    RecordError
+        With ``strict``, for a record the check finds a problem in.
     """
     chans, getters, fs, t = record_channels(record)
     if not chans:

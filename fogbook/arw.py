@@ -117,6 +117,11 @@ def angle_walk_sigma(arw: float, t) -> np.ndarray:
     ----------
     arw : N (rad/sqrt(s)), > 0.
     t : times (s), >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        sigma_theta at ``t`` (rad).
     """
     return _check_arw(arw) * np.sqrt(_check_times(t))
 
@@ -124,9 +129,24 @@ def angle_walk_sigma(arw: float, t) -> np.ndarray:
 def arw_from_rate_sigma(sigma, *, fs: float | None = None, bandwidth_hz: float | None = None) -> float:
     """N (rad/sqrt(s)) from a rate-noise standard deviation ``sigma`` (rad/s), Book §2.2.2.
 
-    Give exactly one of ``fs`` (sigma of interval means at sample rate fs: sigma^2 = N^2 fs, so
-    "sigma of 1 s averages" is fs = 1) or ``bandwidth_hz`` (sigma in a one-sided noise-equivalent
-    bandwidth B: sigma^2 = 2 N^2 B, since the one-sided PSD is 2 N^2).
+    Parameters
+    ----------
+    sigma : float
+        Rate-noise standard deviation (rad/s).
+    fs : float, optional
+        Sample rate of interval means: sigma^2 = N^2 fs (so "sigma of 1 s averages" is fs = 1).
+    bandwidth_hz : float, optional
+        One-sided noise-equivalent bandwidth B: sigma^2 = 2 N^2 B, since the one-sided PSD is 2 N^2.
+
+    Returns
+    -------
+    float
+        N (rad/sqrt(s)).
+
+    Raises
+    ------
+    ValueError
+        Unless exactly one of ``fs`` and ``bandwidth_hz`` is given.
     """
     sigma = check_positive(sigma, "sigma")
     if (fs is None) == (bandwidth_hz is None):
@@ -137,13 +157,41 @@ def arw_from_rate_sigma(sigma, *, fs: float | None = None, bandwidth_hz: float |
 
 
 def rate_sigma_from_arw(arw: float, *, fs: float | None = None, bandwidth_hz: float | None = None) -> float:
-    """Inverse of :func:`arw_from_rate_sigma`: rate sigma (rad/s) = N sqrt(fs) or N sqrt(2 B)."""
+    """Inverse of :func:`arw_from_rate_sigma`: rate sigma (rad/s) = N sqrt(fs) or N sqrt(2 B).
+
+    Parameters
+    ----------
+    arw : float
+        N (rad/sqrt(s)).
+    fs : float, optional
+        Sample rate of interval means.
+    bandwidth_hz : float, optional
+        One-sided noise-equivalent bandwidth.
+
+    Returns
+    -------
+    float
+        Rate sigma (rad/s).
+    """
     arw = _check_arw(arw)
     return arw / arw_from_rate_sigma(1.0, fs=fs, bandwidth_hz=bandwidth_hz)
 
 
 def arw_from_psd(psd, *, sided: str = "two") -> float:
-    """N (rad/sqrt(s)) from a white rate PSD level (rad^2/s^2/Hz): sqrt(S2) or sqrt(S1 / 2)."""
+    """N (rad/sqrt(s)) from a white rate PSD level (rad^2/s^2/Hz): sqrt(S2) or sqrt(S1 / 2).
+
+    Parameters
+    ----------
+    psd : float
+        The PSD level.
+    sided : {"two", "one"}
+        Whether ``psd`` is two-sided (S2) or one-sided (S1).
+
+    Returns
+    -------
+    float
+        N (rad/sqrt(s)).
+    """
     psd = check_positive(psd, "psd")
     check_choice(sided, "sided", ("one", "two"))
     return float(np.sqrt(psd / 2.0 if sided == "one" else psd))
@@ -154,9 +202,20 @@ def arw_from_psd(psd, *, sided: str = "two") -> float:
 class ArwEstimate:
     """An ARW estimate with its confidence interval (Book §2.2.3).
 
-    value, ci_low, ci_high : N and its two-sided interval (rad/sqrt(s));
-    method : "allan", "psd" or "angle"; dof : degrees of freedom of the chi-square interval;
-    confidence : two-sided probability of the interval; n_samples, fs : the record.
+    Attributes
+    ----------
+    value, ci_low, ci_high : float
+        N and its two-sided interval (rad/sqrt(s)).
+    method : str
+        "allan", "psd" or "angle".
+    dof : float
+        Degrees of freedom of the chi-square interval.
+    confidence : float
+        Two-sided probability of the interval.
+    n_samples : int
+        Samples in the record.
+    fs : float
+        Its sampling rate (Hz).
     """
 
     value: float
@@ -174,11 +233,28 @@ class ArwEstimate:
         return self.value / DEG_PER_SQRT_H
 
     def contains(self, arw: float) -> bool:
-        """True when ``arw`` (rad/sqrt(s)) lies in [ci_low, ci_high]."""
+        """Whether ``arw`` lies in [ci_low, ci_high].
+
+        Parameters
+        ----------
+        arw : float
+            N (rad/sqrt(s)).
+
+        Returns
+        -------
+        bool
+            True inside the interval.
+        """
         return bool(self.ci_low <= arw <= self.ci_high)
 
     def summary(self) -> str:
-        """One line: method, N and its interval in deg/sqrt(h), degrees of freedom."""
+        """One line: method, N and its interval in deg/sqrt(h), degrees of freedom.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lo, hi = (from_si(v, "deg/sqrt(h)") for v in (self.ci_low, self.ci_high))
         return (f"{self.method:>5}: N = {self.value_deg_sqrt_h:.4g} deg/sqrt(h) "
                 f"[{lo:.4g}, {hi:.4g}] at {self.confidence:.0%}, dof {self.dof:.0f}")
@@ -258,6 +334,10 @@ def estimate_arw(rate, fs: float, method: str = "allan", *, confidence: float = 
         Quantisation adds 2 Q^2 to that variance (it reads sqrt(N^2 + 2 Q^2/T): use long T);
         bias instability and rate random walk raise it at long T.
     confidence : two-sided probability of the interval (default 0.95).
+    segment_s : float
+        Segment length (s) of the "psd" and "angle" methods.
+    band_hz : (float, float), optional
+        Frequency band (Hz) of the "psd" method.
 
     Returns
     -------
@@ -322,11 +402,27 @@ def _check_latitude(latitude) -> float:
 class StaticErrorSigma:
     """1 sigma errors of a static INS driven by white gyro noise (Book §2.5.3), arrays over ``t``.
 
-    t : times (s); tilt_east, tilt_north : level errors phi_E, phi_N (rad);
-    heading : heading (azimuth) error phi_U (rad); velocity_east, velocity_north (m/s);
-    position_east, position_north (m); arw (rad/sqrt(s)), latitude (rad), model: the inputs.
     Properties ``tilt`` (rms of the two level axes, the sigma of one level axis), ``velocity`` and
     ``position`` (horizontal: sqrt(sigma_E^2 + sigma_N^2)).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Times (s).
+    tilt_east, tilt_north : numpy.ndarray
+        Level errors phi_E, phi_N (rad).
+    heading : numpy.ndarray
+        Heading (azimuth) error phi_U (rad).
+    velocity_east, velocity_north : numpy.ndarray
+        Velocity errors (m/s).
+    position_east, position_north : numpy.ndarray
+        Position errors (m).
+    arw : float
+        N (rad/sqrt(s)).
+    latitude : float
+        Latitude (rad).
+    model : str
+        Which model made them: one of :data:`MODELS`, "covariance" (propagated) or "monte-carlo" (sampled).
     """
 
     t: np.ndarray
@@ -357,12 +453,29 @@ class StaticErrorSigma:
         return np.hypot(self.position_east, self.position_north)
 
     def quantity(self, name: str) -> np.ndarray:
-        """One of "tilt", "heading", "velocity", "position" by name."""
+        """One of the four errors by name.
+
+        Parameters
+        ----------
+        name : {"tilt", "heading", "velocity", "position"}
+            The error.
+
+        Returns
+        -------
+        numpy.ndarray
+            Its sigma over ``t``.
+        """
         check_choice(name, "quantity", QUANTITIES)
         return getattr(self, name)
 
     def summary(self) -> str:
-        """The four errors at the last time, in arcsec, arcmin, m/s and m."""
+        """The four errors at the last time, in arcsec, arcmin, m/s and m.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"ARW {from_si(self.arw, 'deg/sqrt(h)'):.4g} deg/sqrt(h), lat "
                 f"{from_si(self.latitude, 'deg'):.2f} deg, t = {self.t[-1] / 3600:.3g} h ({self.model}): "
                 f"tilt {from_si(self.tilt[-1], 'arcsec'):.3g} arcsec, heading "
@@ -374,7 +487,20 @@ def static_error_matrices(latitude: float) -> tuple[np.ndarray, np.ndarray, np.n
     """F (7x7), G (7x3) and the output map of the static white-gyro-noise error model (module docstring).
 
     States x = [phi_E, phi_N, phi_U, dv_E, dv_N, dL, dlambda]; noise w = gyro white noise (nav axes).
-    The third matrix H (7x7) maps x to [phi_E, phi_N, phi_U, dv_E, dv_N, east m, north m].
+
+    Parameters
+    ----------
+    latitude : float
+        Latitude (rad).
+
+    Returns
+    -------
+    F : (7, 7) numpy.ndarray
+        The dynamics.
+    G : (7, 3) numpy.ndarray
+        The noise input.
+    H : (7, 7) numpy.ndarray
+        Maps x to [phi_E, phi_N, phi_U, dv_E, dv_N, east m, north m].
     """
     lat = _check_latitude(latitude)
     R_M, R_N = (float(r) for r in earth.radii(lat))
@@ -546,10 +672,27 @@ def static_error_sigma(arw: float, t, latitude: float, *, model: str = "earth") 
 
 def required_arw(target: float, t: float, latitude: float, quantity: str = "heading", *,
                  model: str = "earth") -> float:
-    """ARW N (rad/sqrt(s)) whose 1 sigma ``quantity`` error at time ``t`` equals ``target`` (Book §2.5.4).
+    """ARW N whose 1 sigma ``quantity`` error at time ``t`` equals ``target`` (Book §2.5.4).
 
-    The errors are linear in N, so N = target / sigma(N = 1). ``target`` is in SI (rad for tilt and
-    heading, m/s for velocity, m for position); ``t`` (s) > 0.
+    The errors are linear in N, so N = target / sigma(N = 1).
+
+    Parameters
+    ----------
+    target : float
+        The error, SI (rad for tilt and heading, m/s for velocity, m for position).
+    t : float
+        Time (s), > 0.
+    latitude : float
+        Latitude (rad).
+    quantity : {"tilt", "heading", "velocity", "position"}
+        The error.
+    model : str
+        The error model of :func:`static_error_sigma`.
+
+    Returns
+    -------
+    float
+        N (rad/sqrt(s)).
     """
     target = check_positive(target, "target")
     t = check_positive(t, "t")
@@ -559,7 +702,20 @@ def required_arw(target: float, t: float, latitude: float, quantity: str = "head
 
 
 def arw_bias_crossover(arw: float, bias: float) -> float:
-    """Time (s) where the ARW angle N sqrt(t) equals the bias-drift angle eps t: t* = (N/eps)^2 (Book §2.4)."""
+    """Time where the ARW angle N sqrt(t) equals the bias-drift angle eps t: t* = (N/eps)^2 (Book §2.4).
+
+    Parameters
+    ----------
+    arw : float
+        N (rad/sqrt(s)).
+    bias : float
+        eps (rad/s).
+
+    Returns
+    -------
+    float
+        t* (s).
+    """
     return (_check_arw(arw) / check_positive(bias, "bias")) ** 2
 
 
@@ -568,10 +724,18 @@ def arw_bias_crossover(arw: float, bias: float) -> float:
 class LosJitter:
     """Line-of-sight jitter from gyro ARW (Book §2.7).
 
-    sigma : steady-state 1 sigma LOS angle (rad) from the closed loop's H2 norm (python-control);
-    sigma_closed_form : N / sqrt(2 omega_t); track_bandwidth_hz, rate_bandwidth_hz : the loops;
-    arw : N (rad/sqrt(s)); system : the python-control transfer function from gyro rate noise to
-    LOS angle, H(s) = -omega_r / (s^2 + omega_r s + omega_r omega_t).
+    Attributes
+    ----------
+    sigma : float
+        Steady-state 1 sigma LOS angle (rad) from the closed loop's H2 norm (python-control).
+    sigma_closed_form : float
+        N / sqrt(2 omega_t).
+    track_bandwidth_hz, rate_bandwidth_hz : float
+        The loops' bandwidths (Hz).
+    arw : float
+        N (rad/sqrt(s)).
+    system : control.TransferFunction
+        From gyro rate noise to LOS angle, H(s) = -omega_r / (s^2 + omega_r s + omega_r omega_t).
     """
 
     sigma: float
@@ -582,7 +746,13 @@ class LosJitter:
     system: object
 
     def summary(self) -> str:
-        """One line: the two bandwidths and the jitter in microradians."""
+        """One line: the two bandwidths and the jitter in microradians.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"track {self.track_bandwidth_hz:.3g} Hz, rate {self.rate_bandwidth_hz:.3g} Hz: jitter "
                 f"{self.sigma * 1e6:.4g} urad (closed form {self.sigma_closed_form * 1e6:.4g} urad)")
 
@@ -608,6 +778,25 @@ def los_jitter(arw: float, track_bandwidth_hz: float, rate_bandwidth_hz: float) 
     Without a track loop (omega_t -> 0) the LOS angle is the gyro's angle random walk N sqrt(t).
 
     The H2 norm is computed with python-control (controllability Gramian of the state-space form).
+
+    Parameters
+    ----------
+    arw : float
+        N (rad/sqrt(s)).
+    track_bandwidth_hz : float
+        omega_t / 2 pi (Hz).
+    rate_bandwidth_hz : float
+        omega_r / 2 pi (Hz), above the track bandwidth.
+
+    Returns
+    -------
+    LosJitter
+        The jitter and the loop.
+
+    Raises
+    ------
+    ValueError
+        If the rate loop is not faster than the track loop.
     """
     arw = _check_arw(arw)
     ct, sys, wt = _los_system(track_bandwidth_hz, rate_bandwidth_hz)
@@ -624,9 +813,30 @@ def simulate_los(arw: float, track_bandwidth_hz: float, rate_bandwidth_hz: float
     """Time-domain LOS angle (rad) for white gyro rate noise through the loop of :func:`los_jitter`.
 
     The loop is discretised exactly for piecewise-constant input (zero-order hold) with python-control;
-    the gyro output is the interval mean of white noise, variance N^2 fs per sample. Returns (t, theta).
-    With ``seeds`` (one seed per run, e.g. :func:`fogbook.book.claims.seed_set`) ``rng`` is not used and
-    theta has one row per seed, run k driven by noise drawn from ``seeds[k]`` alone.
+    the gyro output is the interval mean of white noise, variance N^2 fs per sample.
+
+    Parameters
+    ----------
+    arw : float
+        N (rad/sqrt(s)).
+    track_bandwidth_hz, rate_bandwidth_hz : float
+        The loops' bandwidths (Hz).
+    duration : float
+        Simulated time (s).
+    fs : float
+        Gyro sample rate (Hz).
+    rng : numpy.random.Generator or int, optional
+        Source of the noise without ``seeds``.
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`): theta then has one row per seed, run k
+        driven by noise drawn from ``seeds[k]`` alone.
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Times (s).
+    theta : numpy.ndarray
+        LOS angle (rad); (len(seeds), n) with ``seeds``.
     """
     from scipy.signal import lfilter  # lazy: scipy.signal costs ~0.3 s
 

@@ -16,7 +16,7 @@ Contents
   :func:`residual_drift_series`, :func:`compensation_limit`).
 
 Sample layouts (the sampling period ``T`` is the gyro output interval)
----------------------------------------------------------------------
+----------------------------------------------------------------------
 *Increment input, n samples*: the update interval is ``h = n T``; the update uses the
 ``n`` increments ``dθ_1..dθ_n`` of its own interval, and with ``previous=True`` also the
 ``n`` increments of the previous update interval.
@@ -314,6 +314,25 @@ def coning_coefficients(n: int, kind: str = "optimal", previous: bool = False) -
     for other motions.
 
     Raises ``ValueError`` for ``n < 1`` or an unknown ``kind``.
+
+    Parameters
+    ----------
+    n : int
+        Samples per update, >= 1.
+    kind : {"optimal", "taylor"}
+        Coning-optimised or polynomial-fit coefficients.
+    previous : bool
+        Also use the previous interval's samples.
+
+    Returns
+    -------
+    list of fractions.Fraction
+        The coefficients k_i.
+
+    Raises
+    ------
+    ValueError
+        For ``n < 1`` or an unknown ``kind``.
     """
     n = check_int(n, "n", minimum=1)
     check_choice(kind, "kind", KINDS)
@@ -331,6 +350,20 @@ def cross_coefficients(n: int, kind: str = "optimal", previous: bool = False) ->
 
     ``phi = Σ_j w_j dθ_j + Σ_{i<j} K_ij dθ_i × dθ_j`` with samples numbered 1..n (and, with
     ``previous=True``, the previous interval's samples numbered -n+1..0).
+
+    Parameters
+    ----------
+    n : int
+        Samples per update, >= 1.
+    kind : {"optimal", "taylor"}
+        Coning-optimised or polynomial-fit coefficients.
+    previous : bool
+        Also use the previous interval's samples.
+
+    Returns
+    -------
+    dict of (int, int) to fractions.Fraction
+        K_ij by sample pair.
     """
     n = check_int(n, "n", minimum=1)
     check_choice(kind, "kind", KINDS)
@@ -346,6 +379,20 @@ def rate_coefficients(n: int, previous: bool = False) -> tuple[list[Fraction], d
     ``phi = h Σ_j w_j ω_j + h^2 Σ_{i<j} K_ij ω_i × ω_j`` with samples numbered 0..n-1 at
     ``t_k + j h/(n-1)`` (previous-interval samples get negative numbers). The 2-sample
     algorithm is ``h (ω0 + ω1)/2 + h^2/12 ω0 × ω1``.
+
+    Parameters
+    ----------
+    n : int
+        Rate samples per update, >= 2.
+    previous : bool
+        Also fit the previous interval's samples.
+
+    Returns
+    -------
+    w : list of fractions.Fraction
+        The first-order weights.
+    K : dict of (int, int) to fractions.Fraction
+        The cross-term coefficients.
     """
     n = check_int(n, "n", minimum=2)
     scheme = _rate_scheme(n, bool(previous))
@@ -396,6 +443,11 @@ def rotvec_from_increments(dtheta, n_samples: int, kind: str = "optimal", previo
     Returns
     -------
     phi : (..., m, 3) rotation vectors of the m update intervals (body frame at each update start).
+
+    Raises
+    ------
+    ValueError
+        If ``dtheta`` has fewer than ``n_samples`` samples or a length that is not a multiple of it.
     """
     n = check_int(n_samples, "n_samples", minimum=1)
     check_choice(kind, "kind", KINDS)
@@ -442,6 +494,11 @@ def rotvec_from_rates(omega, dt: float, n_samples: int = 2, previous: bool = Fal
     vector (coning), the trapezoid shortens the x-y angle by ``(x/2) cot(x/2)``,
     ``x = Ω dt``, which costs a total-attitude drift of ``-α² Ω x²/12`` — as large as the
     uncompensated coning drift, although the cross product cancels the coning term itself.
+
+    Raises
+    ------
+    ValueError
+        If ``omega`` does not have 1 + m (n - 1) samples.
     """
     n = check_int(n_samples, "n_samples", minimum=2)
     dt = check_positive(dt, "dt")
@@ -484,6 +541,27 @@ def quat_rk4(q0, omega, dt: float, normalize: bool = True) -> np.ndarray:
     quaternion is renormalised after every step.
 
     Returns (m + 1, 4) quaternions at ``t_0, t_0 + h, ...``.
+
+    Parameters
+    ----------
+    q0 : (4,) array_like
+        Initial quaternion.
+    omega : (2m+1, 3) array_like
+        Body rates (rad/s) every ``dt``.
+    dt : float
+        Sampling period (s).
+    normalize : bool
+        Renormalise after every step.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m + 1, 4) quaternions.
+
+    Raises
+    ------
+    ValueError
+        If ``omega`` does not have an odd number of samples.
     """
     q0 = rot.check_unit_quaternion(as_array(q0, "q0", ndim=1, shape=(4,)), "q0")
     dt = check_positive(dt, "dt")
@@ -536,6 +614,20 @@ def quat_cumprod(dq, q0=None, normalize: bool = True) -> np.ndarray:
     formed in blocks of about sqrt(m) (sequential inside a block, vectorised across
     blocks, block totals handled recursively), so there is no Python loop over samples;
     the association order differs from the plain loop only at rounding level.
+
+    Parameters
+    ----------
+    dq : (m, 4) array_like
+        The update quaternions.
+    q0 : (4,) array_like, optional
+        The start (identity if None).
+    normalize : bool
+        Normalise the products.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m + 1, 4) q_0 .. q_m.
     """
     dq = as_array(dq, "dq", ndim=2, shape=(None, 4))
     start = np.array([1.0, 0.0, 0.0, 0.0]) if q0 is None else as_array(q0, "q0", ndim=1, shape=(4,))
@@ -548,14 +640,37 @@ def quat_cumprod(dq, q0=None, normalize: bool = True) -> np.ndarray:
 def propagate_attitude(q0, phi) -> np.ndarray:
     """Attitude sequence from update rotation vectors: ``q_{k+1} = q_k ⊗ q(phi_k)`` (Book §4.3).
 
-    Returns (m + 1, 4).
+    Parameters
+    ----------
+    q0 : (4,) array_like
+        Initial quaternion.
+    phi : (m, 3) array_like
+        Rotation vectors of the updates (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (m + 1, 4) quaternions.
     """
     phi = as_array(phi, "phi", ndim=2, shape=(None, 3))
     return quat_cumprod(rot.quat_from_rotvec(phi), q0)
 
 
 def quat_update(q, phi) -> np.ndarray:
-    """One quaternion update ``q ⊗ q(phi)`` (Book §4.2), normalised; broadcasts."""
+    """One quaternion update ``q ⊗ q(phi)`` (Book §4.2), normalised; broadcasts.
+
+    Parameters
+    ----------
+    q : (..., 4) array_like
+        Quaternions.
+    phi : (..., 3) array_like
+        Rotation vectors (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 4) updated quaternions.
+    """
     q = as_array(q, "q", shape=(4,))
     return rot.quat_normalize(rot.quat_multiply(q, rot.quat_from_rotvec(as_array(phi, "phi", shape=(3,)))))
 
@@ -564,6 +679,18 @@ def dcm_update(C, phi) -> np.ndarray:
     """One direction-cosine update ``C_{k+1} = C_k · exp([phi×])`` (Book §4.2; Rodrigues form).
 
     ``exp([phi×]) = I + sin|phi|/|phi| [phi×] + (1 - cos|phi|)/|phi|^2 [phi×]^2``; broadcasts.
+
+    Parameters
+    ----------
+    C : (..., 3, 3) array_like
+        Direction cosine matrices.
+    phi : (..., 3) array_like
+        Rotation vectors (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) C_{k+1}.
     """
     C = as_array(C, "C", shape=(3, 3))
     return C @ rot.dcm_from_rotvec(as_array(phi, "phi", shape=(3,)))
@@ -575,6 +702,16 @@ def euler_rate_matrix(euler) -> np.ndarray:
     From ``C_bn^T dC_bn/dt = [ω×]``: ``ω = C_y(γ)^T C_x(θ)^T e_z dψ/dt + C_y(γ)^T e_x dθ/dt
     + e_y dγ/dt``, i.e. columns ``[cos γ, 0, sin γ]``, ``[0, 1, 0]``,
     ``[-sin γ cos θ, sin θ, cos γ cos θ]``. Singular at ``θ = ±90°``. Shape (..., 3, 3).
+
+    Parameters
+    ----------
+    euler : (..., 3) array_like
+        [pitch, roll, yaw] (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3, 3) E.
     """
     e = as_array(euler, "euler", shape=(3,))
     th, ga = e[..., 0], e[..., 1]
@@ -588,7 +725,22 @@ def euler_rate_matrix(euler) -> np.ndarray:
 def euler_rates(euler, omega_b) -> np.ndarray:
     """Euler-angle rates ``[dθ, dγ, dψ]/dt`` from the body rate ``ω_nb^b`` (Book §4.2).
 
-    Raises ``ValueError`` within 1e-9 of the pitch singularity (θ = ±90°).
+    Parameters
+    ----------
+    euler : (..., 3) array_like
+        [pitch, roll, yaw] (rad).
+    omega_b : (..., 3) array_like
+        Body rate (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) Euler-angle rates (rad/s).
+
+    Raises
+    ------
+    ValueError
+        Within 1e-9 of the pitch singularity (θ = ±90°).
     """
     E = euler_rate_matrix(euler)
     w = as_vectors(omega_b, "omega_b")
@@ -606,6 +758,27 @@ def integrate_euler(euler0, omega, dt: float, mid: str = "sample") -> np.ndarray
     ``0, 2 dt, ...``). ``mid="linear"``: steps of ``dt`` with the mid-step rate the mean of
     the two end samples (returns (N, 3)); that average shortens a rotating rate vector by
     ``cos(Ω dt / 2)`` and behaves like trapezoidal integration.
+
+    Parameters
+    ----------
+    euler0 : (3,) array_like
+        Initial [pitch, roll, yaw] (rad).
+    omega : (N, 3) array_like
+        Body rates (rad/s) every ``dt``.
+    dt : float
+        Sampling period (s).
+    mid : {"sample", "linear"}
+        Where the mid-step rate comes from (see above).
+
+    Returns
+    -------
+    numpy.ndarray
+        Euler angles, (m + 1, 3) or (N, 3).
+
+    Raises
+    ------
+    ValueError
+        If ``mid="sample"`` and ``omega`` does not have an odd number of samples.
     """
     dt = check_positive(dt, "dt")
     check_choice(mid, "mid", ("sample", "linear"))
@@ -639,6 +812,20 @@ def bortz_rate(phi, omega, order: str = "full") -> np.ndarray:
     ``order``: "full" (exact), "third" (last coefficient replaced by its limit 1/12),
     "second" (``ω + 1/2 phi × ω``, the form behind all coning algorithms) or "first"
     (``ω``: no non-commutativity at all). Broadcasts over (..., 3).
+
+    Parameters
+    ----------
+    phi : (..., 3) array_like
+        Rotation vector (rad).
+    omega : (..., 3) array_like
+        Body rate (rad/s).
+    order : {"full", "third", "second", "first"}
+        Which form.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) dphi/dt.
     """
     check_choice(order, "order", BORTZ_ORDERS)
     phi = as_vectors(phi, "phi")
@@ -665,6 +852,27 @@ def integrate_bortz(omega_fn: Callable[[np.ndarray], np.ndarray], t0: float, t1:
     ``omega_fn(t)`` returns the body rate (3,) at time ``t``. With ``order="full"`` and
     enough steps this converges to the exact rotation vector; the truncations show
     what each neglected term costs.
+
+    Parameters
+    ----------
+    omega_fn : callable
+        t -> body rate (3,) (rad/s).
+    t0, t1 : float
+        The interval (s), t1 > t0.
+    steps : int
+        RK4 steps.
+    order : {"full", "third", "second", "first"}
+        Form of :func:`bortz_rate`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) rotation vector over the interval.
+
+    Raises
+    ------
+    ValueError
+        If t1 <= t0.
     """
     check_choice(order, "order", BORTZ_ORDERS)
     steps = check_int(steps, "steps", minimum=1)
@@ -693,7 +901,20 @@ def integrate_bortz(omega_fn: Callable[[np.ndarray], np.ndarray], t0: float, t1:
 class AlgorithmSpec:
     """A named attitude algorithm for the coning studies.
 
-    ``input`` is "increment", "rate" or "rk4"; ``span`` = update interval / sampling period.
+    Attributes
+    ----------
+    name : str
+        Its name in :data:`ALGORITHMS`.
+    label : str
+        Its label in figures.
+    input : {"increment", "rate", "rk4"}
+        What it integrates.
+    n_samples : int
+        Samples per update.
+    kind : {"taylor", "optimal"}
+        Coefficient family.
+    previous : bool
+        Whether it uses the previous interval's samples.
     """
 
     name: str
@@ -705,6 +926,7 @@ class AlgorithmSpec:
 
     @property
     def span(self) -> int:
+        """Update interval / sampling period."""
         if self.input == "increment":
             return self.n_samples
         return 2 if self.input == "rk4" else self.n_samples - 1
@@ -728,7 +950,25 @@ ALGORITHMS: dict[str, AlgorithmSpec] = {s.name: s for s in (
 
 
 def algorithm_spec(name: str) -> AlgorithmSpec:
-    """Look up an algorithm by name; ``ValueError`` listing the known names otherwise."""
+    """Look up an algorithm by name.
+
+    Parameters
+    ----------
+    name : str
+        A name of :data:`ALGORITHMS`.
+
+    Returns
+    -------
+    AlgorithmSpec
+        The algorithm.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a string.
+    ValueError
+        For an unknown name (the message lists the known ones).
+    """
     if not isinstance(name, str):
         raise TypeError(f"algorithm must be a name (str), got {type(name).__name__}")
     check_choice(name, "algorithm", tuple(ALGORITHMS))
@@ -754,6 +994,26 @@ def run_algorithm(name: str, motion, dt: float, n_updates: int, q0=None, *, samp
     mean rate over each sample interval, dtheta_k / dt with dtheta_k over [(k-1) dt, k dt] (the
     sample type of a FOG, whose output is accumulated angle), read as if it were omega(k dt).
     Increment-input algorithms always get the exact increments.
+
+    Parameters
+    ----------
+    name : str
+        An algorithm of :data:`ALGORITHMS`.
+    motion : fogbook.exact_motion.ConingMotion
+        The exact coning motion.
+    dt : float
+        Sampling period (s).
+    n_updates : int
+        Updates to run.
+    q0 : (4,) array_like, optional
+        Start attitude (default the exact one at t = 0).
+    samples : {"instantaneous", "mean"}
+        What a rate-input algorithm is fed (see above).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_updates + 1, 4) quaternions.
     """
     spec = algorithm_spec(name)
     dt = check_positive(dt, "dt")
@@ -783,6 +1043,24 @@ def simulated_drift(name: str, motion, dt: float, n_updates: int, *, samples: st
     first two harmonics of the cone rate by least squares; returns the slope. Independent of the
     one-update closed form of :func:`coning_drift`, which it checks. ``samples`` as in
     :func:`run_algorithm` (``"mean"``: a FOG's mean-rate samples fed to a rate-input algorithm).
+
+    Parameters
+    ----------
+    name : str
+        An algorithm of :data:`ALGORITHMS`.
+    motion : fogbook.exact_motion.ConingMotion
+        The exact coning motion.
+    dt : float
+        Sampling period (s).
+    n_updates : int
+        Updates to run.
+    samples : {"instantaneous", "mean"}
+        What a rate-input algorithm is fed (see above).
+
+    Returns
+    -------
+    float
+        The secular drift (rad/s).
     """
     spec = algorithm_spec(name)
     q = run_algorithm(name, motion, dt, n_updates, samples=samples)
@@ -893,8 +1171,29 @@ def coning_drift(algorithms, half_angle, cone_rate, dt, metric: str = "attitude"
 
 def coning_drifts(algorithms, half_angle, cone_rate, dt, metrics=DRIFT_METRICS,
                   compensate: bool = True) -> dict[str, np.ndarray]:
-    """:func:`coning_drift` under several ``metrics`` at once: ``{metric: drift}``, each exactly what
-    :func:`coning_drift` returns for it; each algorithm's update is computed once for all metrics."""
+    """:func:`coning_drift` under several ``metrics`` at once; each algorithm's update is computed once for all.
+
+    Parameters
+    ----------
+    algorithms : str or sequence of str
+        Names from :data:`ALGORITHMS`.
+    half_angle, cone_rate, dt : float or array_like
+        Half-cone angle (rad), cone rate (rad/s) and gyro sampling period (s), as in :func:`coning_drift`.
+    metrics : sequence of str
+        Names of :data:`DRIFT_METRICS`.
+    compensate : bool
+        False drops the cross-product terms.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``{metric: drift}``, each exactly what :func:`coning_drift` returns for it.
+
+    Raises
+    ------
+    ValueError
+        For no metric, ``dt`` <= 0 or a half angle outside [0, pi/2].
+    """
     metrics = tuple(metrics)
     if not metrics:
         raise ValueError("metrics must name at least one of " + ", ".join(DRIFT_METRICS))
@@ -927,13 +1226,33 @@ def drift_floor(cone_rate) -> np.ndarray:
     ``sin(Ω h / 2)`` carrying double-precision rounding, so drifts below about this value
     (measured scatter 2-8 ``eps |Ω|``) are rounding noise, not algorithm error. The
     "coning" metric resolves far smaller values.
+
+    Parameters
+    ----------
+    cone_rate : float or array_like
+        Ω (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The floor (rad/s).
     """
     return 16.0 * np.finfo(float).eps * np.abs(as_array(cone_rate, "cone_rate"))
 
 
 @dataclass(frozen=True)
 class ResidualSeries:
-    """Leading small-angle residual drift ``coefficient * α^2 Ω (Ω h)^power`` (metric "coning")."""
+    """Leading small-angle residual drift ``coefficient * α^2 Ω (Ω h)^power`` (metric "coning").
+
+    Attributes
+    ----------
+    name : str
+        The algorithm.
+    coefficient : fractions.Fraction
+        The exact coefficient.
+    power : int
+        The power of Ω h.
+    """
 
     name: str
     coefficient: Fraction
@@ -953,6 +1272,23 @@ def residual_drift_series(name: str, order: int = 21) -> ResidualSeries:
     algorithm's response (increments: ``Σ K_ij 8 sin^2(x/2) sin((j-i)x)``; rates:
     ``Σ K_ij 2 H^2 x^2 sin((j-i)x)``). The first non-vanishing series term, rewritten in
     ``Ω h``, is returned. Not available for RK4 (no cross-product form).
+
+    Parameters
+    ----------
+    name : str
+        An algorithm with a cross-product form.
+    order : int
+        Highest power of x searched.
+
+    Returns
+    -------
+    ResidualSeries
+        The leading term.
+
+    Raises
+    ------
+    ValueError
+        For RK4 (no cross-product form), or no residual up to ``order``.
     """
     spec = algorithm_spec(name)
     scheme = _scheme_of(spec)
@@ -986,6 +1322,25 @@ def small_angle_drift(name: str, cone_rate, dt) -> np.ndarray:
     ``[S(x) - (H x - sin H x)] Ω / (2 H x)`` with ``x = Ω T`` and ``S`` as in
     :func:`residual_drift_series`; multiply by ``α^2`` for the drift (metric "coning").
     Its series expansion in ``Ω h`` starts with :func:`residual_drift_series`.
+
+    Parameters
+    ----------
+    name : str
+        An algorithm with a cross-product form.
+    cone_rate : float or array_like
+        Ω (rad/s).
+    dt : float or array_like
+        Sampling period T (s), > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Drift per unit α^2 (rad/s per rad^2).
+
+    Raises
+    ------
+    ValueError
+        For an algorithm without cross-product form, or ``dt`` <= 0.
     """
     spec = algorithm_spec(name)
     scheme = _scheme_of(spec)
@@ -1022,6 +1377,33 @@ def compensation_limit(name: str, metric: str = "attitude", half_angle: float = 
     ``threshold=0.5`` "does it remove at least half of the drift". Returns the lowest ratio
     in ``ratio_range`` from which this holds for all larger ratios (bisection-refined),
     ``ratio_range[0]`` if it holds throughout, ``inf`` if it fails at the top of the range.
+
+    Parameters
+    ----------
+    name : str
+        The algorithm.
+    metric : {"attitude", "coning"}
+        The drift metric.
+    half_angle : float
+        Half-cone angle (rad).
+    threshold : float
+        Fraction of the baseline's drift the algorithm must stay below.
+    baseline : {"self", "inc-1"}
+        What compensation is compared with (see above).
+    ratio_range : (float, float)
+        The f/Ψ searched, 1 < lo < hi.
+    points : int
+        Grid size before bisection.
+
+    Returns
+    -------
+    float
+        The limit f/Ψ.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``ratio_range``.
     """
     spec = algorithm_spec(name)
     check_choice(metric, "metric", DRIFT_METRICS)

@@ -42,7 +42,7 @@ from .records import IncrementSeries, RateSeries
 from .units import UNITS, canonical_unit, to_si
 from .validate import check_choice, check_int, check_positive
 
-__all__ = ["ImuRecord", "CsvRecord", "find_psins_file", "read_psins_imu", "read_imu_csv", "si_unit_of",
+__all__ = ["ImuRecord", "CsvRecord", "resource", "find_psins_file", "read_psins_imu", "read_imu_csv", "si_unit_of",
            "ColumnFile", "open_npy", "open_raw", "text_to_columns", "sniff_format", "check_record",
            "check_columns", "Finding", "RecordCheck", "RecordError", "Channel", "time_column", "column_kind",
            "resolve_units", "table_header", "time_scale"]
@@ -63,6 +63,27 @@ class ImuRecord(IncrementSeries):
     (rad; PSINS yaw is counter-clockwise from north like fogbook's); vel0 (3,) m/s
     ENU; g the header's local gravity (m/s^2); t0 the start time (s). ``n``, ``fs``,
     ``rates`` (dtheta/dt) and ``specific_force`` (dv/dt) come from :class:`IncrementSeries`.
+
+    Attributes
+    ----------
+    dtheta, dv : numpy.ndarray
+        Angle (rad) and velocity (m/s) increments, (n, 3).
+    dt : float
+        Sample interval, s.
+    lat, lon : float
+        Site latitude and longitude, rad.
+    h : float
+        Site height, m.
+    euler0 : numpy.ndarray
+        Initial [pitch, roll, yaw], rad.
+    vel0 : numpy.ndarray
+        Initial ENU velocity, m/s.
+    g : float
+        Local gravity of the header, m/s^2.
+    t0 : float
+        Start time, s.
+    path : pathlib.Path or None
+        The file read.
     """
 
     dtheta: np.ndarray
@@ -89,6 +110,25 @@ class CsvRecord(RateSeries):
     per column, ``units`` the SI unit, ``kinds`` "gyro", "accel", "time" (a time column asked for
     by name stays a column, unconverted) or None, ``declared_units`` the unit the file was read
     in; ``fs_declared`` the sampling rate the caller gave (None when ``fs`` came from ``t``).
+
+    Attributes
+    ----------
+    rates : numpy.ndarray
+        (n, k) rates.
+    fs : float
+        Sampling rate, Hz.
+    names : tuple of str
+        Column names.
+    unit : str or None
+        SI unit of ``rates``, or None.
+    t : numpy.ndarray or None
+        Time column, s.
+    units, kinds, declared_units : tuple
+        Per column: SI unit, kind, unit as read.
+    time_name : str or None
+        Name of the time column.
+    fs_declared : float or None
+        The sampling rate the caller gave.
     """
 
     rates: np.ndarray
@@ -103,16 +143,81 @@ class CsvRecord(RateSeries):
     fs_declared: float | None = None
 
 
-#: the repository's data folder (shipped records; see data/README.md)
-DATA_DIR = Path(__file__).resolve().parent.parent / "data"
+#: an installed fogbook's copies of the repository files it reads at run time, under their repository paths
+#: (``_packaged/data/glossary.csv``); the build writes them into the wheel (``tools/packaging/fogbook_build.py``)
+PACKAGED_DIR = Path(__file__).resolve().parent / "_packaged"
+#: the repository root when fogbook runs from a source checkout (an editable install)
+CHECKOUT_DIR = Path(__file__).resolve().parent.parent
+#: the commands that get a checkout, for the messages of what needs one
+CHECKOUT_COMMAND = "git clone https://github.com/OWNER/fogbook && cd fogbook && bash tools/run.sh reproduce"
+
+
+def resource(name: str) -> Path:
+    """A file or folder fogbook reads at run time, by its path in the repository.
+
+    The installed copy (an installed wheel carries ``data/`` and ``notebooks/exercises/``) when there is
+    one, else the file of the source checkout fogbook runs from.
+
+    Parameters
+    ----------
+    name : str
+        The path relative to the repository root, with ``/`` separators (``"data/glossary.csv"``,
+        ``"notebooks/exercises"``).
+
+    Returns
+    -------
+    pathlib.Path
+        The existing file or folder.
+
+    Raises
+    ------
+    TypeError
+        If ``name`` is not a string.
+    ValueError
+        If ``name`` is absolute or climbs out of the repository (``..``).
+    FileNotFoundError
+        If neither the installed package nor a checkout holds it; the message names the command that
+        gets a checkout.
+    """
+    if not isinstance(name, str):
+        raise TypeError(f"name must be a repository path as a str, got {type(name).__name__}")
+    rel = Path(name)
+    if not name or rel.is_absolute() or ".." in rel.parts:
+        raise ValueError(f"name must be a relative path inside the repository, got {name!r}")
+    for base in (PACKAGED_DIR, CHECKOUT_DIR):
+        if (base / rel).exists():
+            return base / rel
+    raise FileNotFoundError(f"{name} is neither in the installed fogbook ({PACKAGED_DIR}) nor in a source "
+                            f"checkout ({CHECKOUT_DIR / rel}); get a checkout: {CHECKOUT_COMMAND}")
+
+
+def _data_dir() -> Path:
+    try:
+        return resource("data")
+    except FileNotFoundError:
+        return CHECKOUT_DIR / "data"      # neither: what needs a file from it raises, naming the file
+
+
+#: the data folder (shipped records; see data/README.md): the installed copy, else the checkout's ``data/``
+DATA_DIR = _data_dir()
 
 
 def find_psins_file(path: str | os.PathLike | None = None) -> Path | None:
     """Locate the PSINS sample record; return its Path or None when absent.
 
-    Looks at ``path`` if given (a file, or a folder holding ``lasergyro.imu``), else the copy
-    the project ships in ``data/psins/lasergyro.imu``, else the env var ``FOGBOOK_PSINS``
-    (for an installed, non-editable fogbook without the repository's ``data/``).
+    Looks at ``path`` if given (a file, or a folder holding ``lasergyro.imu``), else the copy fogbook
+    ships in ``data/psins/lasergyro.imu`` (inside the installed package, or in the checkout; see
+    :data:`DATA_DIR`), else the env var ``FOGBOOK_PSINS`` (a record kept elsewhere).
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        A PSINS file, or a folder holding ``lasergyro.imu``.
+
+    Returns
+    -------
+    pathlib.Path or None
+        The file, or None when no candidate exists.
     """
     candidates = []
     if path is not None:
@@ -166,11 +271,30 @@ def read_psins_imu(path: str | os.PathLike | None = None) -> ImuRecord:
     With no ``path``, the shipped sample record (:func:`find_psins_file`). Raises
     ``ValueError`` naming the line for a malformed header or data line,
     ``FileNotFoundError`` if the file does not exist.
+
+    Parameters
+    ----------
+    path : str or os.PathLike, optional
+        The PSINS file; default the shipped sample record.
+
+    Returns
+    -------
+    ImuRecord
+        The record in SI units, with the header's site and initial state.
+
+    Raises
+    ------
+    ValueError
+        For a malformed header or data line (naming the line).
+    FileNotFoundError
+        If the file does not exist, or with no ``path`` the sample record is not found (the message says how
+        to point at it or get a checkout).
     """
     if path is None:
         path = find_psins_file()
         if path is None:
-            raise FileNotFoundError("the PSINS sample record is not in data/psins/; set FOGBOOK_PSINS to lasergyro.imu")
+            raise FileNotFoundError(f"the PSINS sample record is not in {DATA_DIR / 'psins'}: set FOGBOOK_PSINS to "
+                                    f"a copy of {_PSINS_NAME}, or get a checkout: {CHECKOUT_COMMAND}")
     p = Path(path)
     text = p.read_text(encoding="ascii", errors="strict").splitlines()
     i = 0
@@ -209,7 +333,23 @@ def read_psins_imu(path: str | os.PathLike | None = None) -> ImuRecord:
 
 
 def si_unit_of(unit: str) -> str:
-    """SI unit of a rate unit: "rad/s" for "deg/h", "m/s^2" for "ug" ...; other units are an error."""
+    """SI unit of a rate unit: "rad/s" for "deg/h", "m/s^2" for "ug" ...; other units are an error.
+
+    Parameters
+    ----------
+    unit : str
+        A rate unit (any spelling :func:`fogbook.units.canonical_unit` knows).
+
+    Returns
+    -------
+    str
+        "rad/s" or "m/s^2".
+
+    Raises
+    ------
+    ValueError
+        If ``unit`` is no rate unit.
+    """
     if unit not in _SI_OF:
         raise ValueError(f"unit must be a rate of turn or specific force unit {tuple(_SI_OF)}, got {unit!r}")
     return _SI_OF[unit]
@@ -392,7 +532,18 @@ def _bare(name: str) -> str:
 
 
 def column_kind(name: str) -> str | None:
-    """"time", "gyro" or "accel" when a column's name says so (t_s, Time (s), gyro_x, wx, acc_y, ax ...), else None."""
+    """"time", "gyro" or "accel" when a column's name says so (t_s, Time (s), gyro_x, wx, acc_y, ax ...), else None.
+
+    Parameters
+    ----------
+    name : str
+        A column name.
+
+    Returns
+    -------
+    str or None
+        The kind, or None when the name does not say.
+    """
     bare = _bare(name)
     if _TIME_NAME.match(bare):
         return "time"
@@ -404,7 +555,18 @@ def column_kind(name: str) -> str | None:
 
 
 def time_scale(name: str) -> float:
-    """Seconds per unit of a time column, from its name: 1e-3 for "t_ms" or "Time (ms)", else 1."""
+    """Seconds per unit of a time column, from its name: 1e-3 for "t_ms" or "Time (ms)", else 1.
+
+    Parameters
+    ----------
+    name : str
+        The time column's name.
+
+    Returns
+    -------
+    float
+        Seconds per unit.
+    """
     return _time_scale(name)
 
 
@@ -427,7 +589,22 @@ def _looks_like_time(values: np.ndarray) -> bool:
 def time_column(names: Sequence[str], time="auto", first_values: np.ndarray | None = None) -> int | None:
     """Index of the time column: ``time`` a name or index; "auto" the first column named like a time
     (t, t_s, time, timestamp, Time (ms) ...), else column 0 when ``first_values`` increase regularly and its
-    name is not a sensor's; None for none (``time=None``)."""
+    name is not a sensor's; None for none (``time=None``).
+
+    Parameters
+    ----------
+    names : sequence of str
+        The column names.
+    time : str, int or None, optional
+        "auto" (default), a column name or index, or None.
+    first_values : numpy.ndarray, optional
+        The first rows of the table, for the "regularly increasing" test.
+
+    Returns
+    -------
+    int or None
+        The column index, or None.
+    """
     if time is None:
         return None
     if time != "auto":
@@ -447,6 +624,28 @@ def resolve_units(names: Sequence[str], data_idx: Sequence[int], unit=None, unit
     to a unit, or a sequence of one unit per data column; per-name entries win over per-kind ones, and
     both over ``unit``. Spellings such as "dps", "deg/sec", "°/s", "mg" are accepted. A gyro unit on a
     column named like an accelerometer (or the reverse) is a ``ValueError`` naming the columns.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The table's column names.
+    data_idx : sequence of int
+        Indices of the data columns.
+    unit : str, optional
+        One unit for every data column.
+    units : mapping or sequence, optional
+        Units per name or kind, or one per data column.
+
+    Returns
+    -------
+    list of str or None
+        The unit of each data column (None where none is declared).
+
+    Raises
+    ------
+    ValueError
+        For a mapping key that is no column or kind, a sequence of the wrong length, a kind's unit for a
+        column whose name gives no kind, or a unit that does not fit its column's kind.
     """
     names = tuple(names)
     data_idx = list(data_idx)
@@ -500,7 +699,22 @@ def resolve_units(names: Sequence[str], data_idx: Sequence[int], unit=None, unit
 
 def table_header(path: str | os.PathLike, delimiter: str | None = "auto",
                  decimal: str = ".") -> tuple[tuple[str, ...], str | None, list[str]]:
-    """(column names, separator, cells of the first data row) of a text table, as :func:`read_imu_csv` sees it."""
+    """(column names, separator, cells of the first data row) of a text table, as :func:`read_imu_csv` sees it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The text table.
+    delimiter : str or None, optional
+        "auto" (default), a separator, or None for whitespace.
+    decimal : str, optional
+        "." (default) or ",".
+
+    Returns
+    -------
+    tuple
+        ``(names, separator, first_row_cells)``.
+    """
     blocks = _iter_blocks(Path(path), delimiter, 1, decimal)
     names, delim, first = next(blocks)
     blocks.close()
@@ -537,11 +751,20 @@ def read_imu_csv(path: str | os.PathLike, fs: float | None = None, kind: str = "
         ``columns`` names it; the record's ``t`` holds it in seconds (ms, us, ns by its name or, later,
         by :func:`check_record` against ``fs``).
 
-    A malformed line raises ``ValueError`` naming its line number, with a hint when the line looks like
-    another separator, a decimal comma or a text column.
-
-    Example
+    Returns
     -------
+    CsvRecord
+        The data columns as rates (SI when ``unit`` or ``units`` is given), with the time column in ``t``.
+
+    Raises
+    ------
+    ValueError
+        For a malformed line (naming its line number, with a hint when the line looks like another
+        separator, a decimal comma or a text column), an unknown unit or column, or a unit that does not
+        fit its column's kind.
+
+    Examples
+    --------
     >>> rec = read_imu_csv("bench.csv", units={"gyro": "deg/s", "accel": "g"})   # doctest: +SKIP
     >>> rec.names, rec.fs, rec.units          # time column used for fs, not analysed  # doctest: +SKIP
     """
@@ -631,6 +854,21 @@ class ColumnFile:
     True when columns are contiguous. :meth:`column` returns one column as a contiguous
     float64 array read in blocks of rows: memory is that array plus one small buffer,
     however long the record (24 h at 1 kHz is 8.64e7 samples, 0.69 GB per column).
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        The file.
+    offset : int
+        Byte offset of the first value.
+    dtype : numpy.dtype
+        The stored type.
+    n_rows, n_cols : int
+        The table's shape.
+    fortran : bool
+        True when columns are contiguous.
+    names : tuple of str
+        Column names (empty when the file has none).
     """
 
     path: Path
@@ -642,7 +880,27 @@ class ColumnFile:
     names: tuple[str, ...] = ()
 
     def column(self, i: int, *, progress=None, block_rows: int = 1 << 18) -> np.ndarray:
-        """Column ``i`` as float64; ``progress(fraction)`` is called after each block."""
+        """Column ``i`` as float64; ``progress(fraction)`` is called after each block.
+
+        Parameters
+        ----------
+        i : int
+            The column index, 0 <= i < ``n_cols``.
+        progress : callable, optional
+            Called with the fraction read after each block.
+        block_rows : int, optional
+            Rows per block read.
+
+        Returns
+        -------
+        numpy.ndarray
+            The column, (n_rows,), float64.
+
+        Raises
+        ------
+        ValueError
+            If ``i`` is not a column of the table, or the column holds NaN or inf (naming the row).
+        """
         i = check_int(i, "i", minimum=0)
         if i >= self.n_cols:
             raise ValueError(f"column {i} out of range: the file has {self.n_cols} columns")
@@ -671,7 +929,23 @@ class ColumnFile:
 
 
 def open_npy(path: str | os.PathLike) -> ColumnFile:
-    """Open a ``.npy`` file of shape (n,) or (n, k) for column-wise reading (no data loaded)."""
+    """Open a ``.npy`` file of shape (n,) or (n, k) for column-wise reading (no data loaded).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.npy`` file.
+
+    Returns
+    -------
+    ColumnFile
+        The table, no data loaded.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a valid ``.npy`` file of a 1-D or 2-D numeric array.
+    """
     p = Path(path)
     with open(p, "rb") as fh:
         try:
@@ -690,7 +964,27 @@ def open_npy(path: str | os.PathLike) -> ColumnFile:
 
 
 def open_raw(path: str | os.PathLike, n_cols: int, dtype="float64") -> ColumnFile:
-    """Open a headerless binary file of row-major (n, n_cols) samples of ``dtype``."""
+    """Open a headerless binary file of row-major (n, n_cols) samples of ``dtype``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The binary file.
+    n_cols : int
+        Values per row.
+    dtype : str or numpy.dtype, optional
+        The stored type (default float64).
+
+    Returns
+    -------
+    ColumnFile
+        The table, no data loaded.
+
+    Raises
+    ------
+    ValueError
+        If the file size is not a whole number of rows of ``n_cols`` values of ``dtype``.
+    """
     p = Path(path)
     n_cols = check_int(n_cols, "n_cols", minimum=1)
     dt = np.dtype(dtype)
@@ -708,6 +1002,31 @@ def text_to_columns(path: str | os.PathLike, out: str | os.PathLike, *, delimite
     Header, comments, blank lines, separators (``delimiter="auto"``), ``decimal`` and errors as in
     :func:`read_imu_csv`; columns not in ``columns`` (text ones too) are not read;
     ``progress(fraction)`` gets the fraction of the input bytes read.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The text table.
+    out : str or os.PathLike
+        The raw float64 file written.
+    delimiter : str or None, optional
+        "," (default), "auto", another separator, or None for whitespace.
+    columns : sequence of int or str, optional
+        The columns to keep (default all).
+    progress : callable, optional
+        Called with the fraction of the input bytes read.
+    decimal : str, optional
+        "." (default) or ",".
+
+    Returns
+    -------
+    ColumnFile
+        The written table, opened for column-wise reading.
+
+    Raises
+    ------
+    ValueError
+        For a malformed line (naming it), an unknown column, or fewer than 2 data rows.
     """
     p = Path(path)
     total = max(p.stat().st_size, 1)
@@ -736,7 +1055,24 @@ def text_to_columns(path: str | os.PathLike, out: str | os.PathLike, *, delimite
 def sniff_format(path: str | os.PathLike) -> str:
     """"npy", "psins", "mat", "rosbag" or "text" from the file's name and first bytes ("raw" binary must be
     asked for). A ROS 2 bag is a folder (with ``metadata.yaml``) or a ``.db3`` / ``.mcap`` file; MATLAB and
-    ROS 1 files are known by their extension or their header (:mod:`fogbook.formats` reads both)."""
+    ROS 1 files are known by their extension or their header (:mod:`fogbook.formats` reads both).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (or a ROS 2 bag folder).
+
+    Returns
+    -------
+    str
+        The format's name.
+
+    Raises
+    ------
+    ValueError
+        For a folder that is not a ROS 2 bag, or a binary file that is not ``.npy`` (a raw layout must be
+        asked for).
+    """
     p = Path(path)
     if p.is_dir():
         if (p / "metadata.yaml").is_file():

@@ -73,7 +73,21 @@ __all__ = [
 # ----------------------------------------------------------------------------- RLS
 @dataclass(frozen=True)
 class RlsResult:
-    """Recursive estimate history: params (n, p+q) per step, final params, residual variance."""
+    """Recursive estimate history.
+
+    Attributes
+    ----------
+    params : (n, p+q) numpy.ndarray
+        The estimate after each step.
+    final : (p+q,) numpy.ndarray
+        The final [phi, theta].
+    sigma2 : numpy.ndarray
+        The running one-step prediction-error variance.
+    lam : float
+        The forgetting factor.
+    order : (int, int)
+        (p, q).
+    """
 
     params: np.ndarray
     final: np.ndarray
@@ -132,11 +146,32 @@ def _roots_outside(poly: np.ndarray) -> bool:
 def rls_ar(x, p: int, lam: float = 1.0, *, delta: float = 1e6, demean: bool = True) -> RlsResult:
     """Recursive least-squares AR(p) estimate with forgetting factor ``lam`` (Book §1.4.1).
 
-    ``delta`` sets the initial covariance delta / Var(x) * I, a prior at theta = 0 worth
-    1/delta samples (so it does not depend on the unit of x).
-    ``sigma2`` is the running (exponentially weighted) one-step prediction-error
-    variance. With lam = 1 the final estimate equals batch least squares
-    (:func:`fogbook.timeseries.fit_ar` with method="ls") up to the prior's weight.
+    ``sigma2`` is the running (exponentially weighted) one-step prediction-error variance. With lam = 1 the final
+    estimate equals batch least squares (:func:`fogbook.timeseries.fit_ar` with method="ls") up to the prior's
+    weight (the prior does not depend on the unit of x).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The record.
+    p : int
+        The AR order.
+    lam : float
+        Forgetting factor, > 0 (1: none).
+    delta : float
+        Initial covariance delta / Var(x) * I, a prior at theta = 0 worth 1/delta samples.
+    demean : bool
+        Remove the mean first.
+
+    Returns
+    -------
+    RlsResult
+        The estimate history.
+
+    Raises
+    ------
+    ValueError
+        If ``lam`` is not positive or the record is too short for the order.
     """
     x = as_array(x, "x", ndim=1, min_len=10)
     p = check_int(p, "p", minimum=1)
@@ -162,6 +197,33 @@ def rls_arma(x, p: int, q: int, lam: float = 1.0, *, delta: float = 1e6, demean:
     invertible; it converges to the batch conditional-sum-of-squares estimate.
     Near pole-zero cancellation the criterion is flat around theta = 0, so start
     from ``theta0`` = [phi, theta] of a short batch fit (a warm start, rpem only).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The record.
+    p, q : int
+        The orders, p + q >= 1.
+    lam : float
+        Forgetting factor, > 0 (1: none).
+    delta : float
+        Initial covariance delta / Var(x) * I, a prior at theta = 0 worth 1/delta samples.
+    demean : bool
+        Remove the mean first.
+    method : {"rpem", "els"}
+        The recursion (see above).
+    theta0 : array_like, optional
+        Warm start [phi, theta] (rpem only).
+
+    Returns
+    -------
+    RlsResult
+        The estimate history.
+
+    Raises
+    ------
+    ValueError
+        If p + q < 1, ``lam`` is not positive, the record is too short, or ``theta0`` has the wrong length.
     """
     x = as_array(x, "x", ndim=1, min_len=10)
     p = check_int(p, "p", minimum=0)
@@ -199,10 +261,36 @@ def rls_arma_final(records, p: int, q: int, lam: float = 1.0, *, delta: float = 
                    method: str = "rpem", theta0=None) -> np.ndarray:
     """Final recursive ARMA(p, q) estimate of each of several records, in one vectorised recursion.
 
-    The same recursion as :func:`rls_arma` (same arguments; ``records`` is (R, n), one record per row,
-    and ``theta0`` is None, one start for all rows or one per row), run on all rows at once so that an
-    ensemble of records costs about as much as one. Returns the final ``[phi, theta]`` of each row,
-    shape (R, p + q); each row equals ``rls_arma(row, ...).final`` up to floating-point round-off.
+    The same recursion as :func:`rls_arma`, run on all rows at once so that an ensemble of records costs about as
+    much as one; each row equals ``rls_arma(row, ...).final`` up to floating-point round-off.
+
+    Parameters
+    ----------
+    records : (R, n) array_like
+        One record per row, n >= 10.
+    p, q : int
+        The orders, p + q >= 1.
+    lam : float
+        Forgetting factor, > 0 (1: none).
+    delta : float
+        Initial covariance delta / Var(x) * I, a prior at theta = 0 worth 1/delta samples.
+    demean : bool
+        Remove the mean first.
+    method : {"rpem", "els"}
+        The recursion.
+    theta0 : array_like, optional
+        None, one start for all rows or one per row (rpem only).
+
+    Returns
+    -------
+    numpy.ndarray
+        (R, p + q) final ``[phi, theta]`` of each row.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``records`` array, p + q < 1, ``lam`` not positive, too few samples, or ``theta0`` with
+        method "els".
     """
     x = np.asarray(records, dtype=float)
     if x.ndim != 2 or x.shape[0] < 1 or x.shape[1] < 10 or not np.all(np.isfinite(x)):
@@ -257,7 +345,16 @@ def rls_arma_final(records, p: int, q: int, lam: float = 1.0, *, delta: float = 
 class ArNoiseModel:
     """AR(p) signal plus white noise: s_t = sum phi_i s_{t-i} + w_t, z_t = s_t + v_t.
 
-    ``q`` = Var(w), ``r`` = Var(v), ``signal_var`` = Var(s).
+    Attributes
+    ----------
+    ar : numpy.ndarray
+        [phi_1..phi_p].
+    q : float
+        Var(w).
+    r : float
+        Var(v).
+    signal_var : float
+        Var(s).
     """
 
     ar: np.ndarray
@@ -440,8 +537,8 @@ def _starting_ar(d: np.ndarray, p: int) -> list[np.ndarray]:
 def fit_ar_plus_noise(z, p: int = 2) -> ArNoiseModel:
     """Identify an AR(p)-plus-white-noise model of a record by Whittle likelihood (Book §1.4.2).
 
-    The periodogram I_k = |sum_t z_t e^{-i w_k t}|^2 / n at the Fourier frequencies
-    w_k = 2 pi k / n, k = 1..(n-1)//2, has mean f(w) = q / |A(e^{-iw})|^2 + r, the AR
+    The periodogram I_k = ``|sum_t z_t e^{-i w_k t}|^2`` / n at the Fourier frequencies
+    w_k = 2 pi k / n, k = 1..(n-1)//2, has mean f(w) = q / ``|A(e^{-iw})|^2`` + r, the AR
     spectrum of s plus the flat spectrum of v. The Whittle criterion
     mean_k [ln f(w_k) + I_k / f(w_k)] is minimised over the reflection coefficients
     (tanh-mapped, so the AR part is always stationary; kept within 1e-10 of +-1) and
@@ -452,12 +549,28 @@ def fit_ar_plus_noise(z, p: int = 2) -> ArNoiseModel:
     ARMA(p, p), and slow drifts with correlation times of 1 %, 10 % and 100 % of the record)
     with q and r from least squares of the periodogram on [1/|A|^2, 1], and the lowest
     minimum is kept. Var(s) = q / prod(1 - kappa_i^2) (Levinson). O(n log n) for the
-    periodogram, then O(n p^2) per iteration: a few milliseconds for thousands of samples.
-    Raises ``ValueError`` when the record cannot support the model (too short or constant).
+    periodogram, then O(n p^2) per iteration.
 
     A near-white record (little low-frequency excess) leaves the split between q and r
     poorly determined; a record dominated by a drift with a correlation time longer than the
     record gives phi close to 1 and a large Var(s).
+
+    Parameters
+    ----------
+    z : (n,) array_like
+        The record.
+    p : int
+        The AR order.
+
+    Returns
+    -------
+    ArNoiseModel
+        The identified model.
+
+    Raises
+    ------
+    ValueError
+        When the record cannot support the model (too short or constant).
     """
 
     z = as_array(z, "z", ndim=1, min_len=10)
@@ -489,6 +602,23 @@ def ar1_noise_from_arma11(phi: float, theta: float, sigma2: float) -> ArNoiseMod
     r = -theta sigma2 / phi and q = sigma2 (1 + theta^2) - r (1 + phi^2). This turns an
     online ARMA(1,1) estimate (:func:`rls_arma`) into the Kalman filter's model.
     Raises ``ValueError`` when the ARMA(1,1) has no such split (r <= 0 or q <= 0).
+
+    Parameters
+    ----------
+    phi, theta : float
+        The ARMA(1,1) coefficients.
+    sigma2 : float
+        Its innovation variance.
+
+    Returns
+    -------
+    ArNoiseModel
+        The equivalent AR(1)-plus-noise model.
+
+    Raises
+    ------
+    ValueError
+        When phi is zero or the ARMA(1,1) has no such split (r <= 0 or q <= 0).
     """
     phi = check_in_range(phi, "phi", -1.0, 1.0, inclusive=False)
     theta = float(theta)
@@ -513,6 +643,25 @@ def arma11_from_ar1_noise(phi: float, q: float, r: float) -> tuple[float, float]
     (sigma2 = gamma0 when rho = 0). For a first-order Markov drift sampled every dt,
     phi = exp(-dt / T_c) and q = sigma_M^2 (1 - phi^2); white noise of ARW N gives
     r = N^2 / dt (Book eq. 1-3, 1-4).
+
+    Parameters
+    ----------
+    phi : float
+        The AR(1) coefficient.
+    q : float
+        Var(w) of the AR part.
+    r : float
+        Var(v) of the white part, finite and >= 0.
+
+    Returns
+    -------
+    theta, sigma2 : float
+        The ARMA(1,1) MA coefficient and innovation variance.
+
+    Raises
+    ------
+    ValueError
+        If ``r`` is negative or not finite.
     """
     phi = check_in_range(phi, "phi", -1.0, 1.0, inclusive=False)
     q = check_positive(q, "q")
@@ -528,7 +677,20 @@ def arma11_from_ar1_noise(phi: float, q: float, r: float) -> tuple[float, float]
 
 
 def ar_state_space(ar, q: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Companion form of AR(p): F (p,p), H (1,p) = [1,0..0], Q (p,p) with q at [0,0]."""
+    """Companion form of AR(p): F (p,p), H (1,p) = [1,0..0], Q (p,p) with q at [0,0].
+
+    Parameters
+    ----------
+    ar : array_like
+        [phi_1..phi_p].
+    q : float
+        Var(w).
+
+    Returns
+    -------
+    F, H, Q : numpy.ndarray
+        The state-space matrices.
+    """
     ar = as_array(ar, "ar", ndim=1, min_len=1)
     q = check_positive(q, "q")
     p = ar.size
@@ -546,11 +708,23 @@ def ar_state_space(ar, q: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 class SteadyState:
     """Steady-state Kalman filter of an :class:`ArNoiseModel`.
 
-    P_prior, P_post: (p,p) steady covariances; K (p,) gain; error_var = P_post[0,0];
-    filtered_var = Var(s) - error_var (variance of the filtered output);
-    raw_var = Var(s) + r; variance_ratio = filtered_var / raw_var;
-    dc_gain = e1' (I - (I - K H) F)^-1 K, the filter's gain for a constant (or very
-    slow) input: below 1, the filter shrinks slow errors -- and slow true rates -- by it.
+    Attributes
+    ----------
+    P_prior, P_post : (p, p) numpy.ndarray
+        Steady covariances.
+    K : (p,) numpy.ndarray
+        The gain.
+    error_var : float
+        P_post[0,0].
+    filtered_var : float
+        Var(s) - error_var (variance of the filtered output).
+    raw_var : float
+        Var(s) + r.
+    variance_ratio : float
+        filtered_var / raw_var.
+    dc_gain : float
+        e1' (I - (I - K H) F)^-1 K, the filter's gain for a constant (or very slow) input: below 1, the filter
+        shrinks slow errors -- and slow true rates -- by it.
     """
 
     P_prior: np.ndarray
@@ -568,6 +742,25 @@ def steady_state(model: ArNoiseModel, *, tol: float = 1e-14, max_iter: int = 100
 
     By orthogonality of the optimal estimate and its error, Var(s_hat) =
     Var(s) - P_post[0,0].
+
+    Parameters
+    ----------
+    model : ArNoiseModel
+        The filter's model.
+    tol : float
+        Convergence tolerance of P.
+    max_iter : int
+        Iterations allowed.
+
+    Returns
+    -------
+    SteadyState
+        The steady-state filter.
+
+    Raises
+    ------
+    ValueError
+        If the recursion does not converge.
     """
     F, H, Q = ar_state_space(model.ar, model.q)
     p = F.shape[0]
@@ -595,7 +788,19 @@ def steady_state(model: ArNoiseModel, *, tol: float = 1e-14, max_iter: int = 100
 
 @dataclass(frozen=True)
 class KalmanDenoise:
-    """Filtered record: ``filtered`` (n,) = estimate of s_t (mean added back), ``std`` (n,) its sigma."""
+    """Filtered record.
+
+    Attributes
+    ----------
+    filtered : (n,) numpy.ndarray
+        Estimate of s_t (mean added back).
+    std : (n,) numpy.ndarray
+        Its sigma.
+    model : ArNoiseModel
+        The filter's model.
+    steady : SteadyState
+        Its steady state.
+    """
 
     filtered: np.ndarray
     std: np.ndarray
@@ -612,6 +817,23 @@ def kalman_denoise(z, model: ArNoiseModel | None = None, p: int = 2, *, mean: fl
     causal), a number keeps the filter causal. ``model`` defaults to
     :func:`fit_ar_plus_noise` (z, p). The filter keeps the AR state s (the drift) and
     removes the white part.
+
+    Parameters
+    ----------
+    z : (n,) array_like
+        The record.
+    model : ArNoiseModel, optional
+        Default :func:`fit_ar_plus_noise` (z, p).
+    p : int
+        AR order of the default model.
+    mean : float, optional
+        Removed before and added back after: None takes the whole-record mean (not causal), a number keeps the
+        filter causal.
+
+    Returns
+    -------
+    KalmanDenoise
+        The filtered record.
     """
 
     z = as_array(z, "z", ndim=1, min_len=10)
@@ -645,6 +867,21 @@ def steady_state_denoise(z, model: ArNoiseModel, *, mean: float | None = None) -
     :func:`kalman_denoise`: ``None`` subtracts the whole-record mean (not causal);
     ``mean=0.0`` filters the record as it comes, so its slow content (drift, bias, Earth
     rate) comes out scaled by the DC gain.
+
+    Parameters
+    ----------
+    z : (n,) array_like
+        The record.
+    model : ArNoiseModel
+        The filter's model.
+    mean : float, optional
+        Removed before and added back after: None takes the whole-record mean (not causal), a number keeps the
+        filter causal.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) the filtered record.
     """
 
     z = as_array(z, "z", ndim=1, min_len=2)
@@ -659,7 +896,17 @@ def steady_state_denoise(z, model: ArNoiseModel, *, mean: float | None = None) -
 # ----------------------------------------------------------------------------- applications (§1.5)
 @dataclass(frozen=True)
 class PrecisionSummary:
-    """Std and Allan-identified N and B of a record before and after filtering (rate units)."""
+    """Std and Allan-identified N and B of a record before and after filtering (rate units).
+
+    Attributes
+    ----------
+    std_raw, std_filtered : float
+        Standard deviations.
+    arw_raw, arw_filtered : float
+        N (rate unit times sqrt(s)).
+    bias_instability_raw, bias_instability_filtered : float
+        B.
+    """
 
     std_raw: float
     std_filtered: float
@@ -674,6 +921,23 @@ def precision_summary(raw, filtered, fs: float) -> PrecisionSummary:
 
     N is read from the overlapping Allan deviation at the largest tau <= 1 s
     scaled by sqrt(tau) (its white-noise asymptote), B as the Allan minimum / 0.664.
+
+    Parameters
+    ----------
+    raw, filtered : (n,) array_like
+        The record before and after filtering.
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    PrecisionSummary
+        The two sets of figures.
+
+    Raises
+    ------
+    ValueError
+        If the two records differ in length.
     """
 
     raw = as_array(raw, "raw", ndim=1, min_len=16)
@@ -701,6 +965,27 @@ def alignment_heading_errors(east_gyro_error, fs: float, align_time: float, lat:
     value per whole window. The input is the gyro *error* alone, so a filter that scales
     its input looks better here than it is: judge a filter with
     :func:`fogbook.alignment.coarse_align` on outputs that include the Earth rate.
+
+    Parameters
+    ----------
+    east_gyro_error : (n,) array_like
+        The east-equivalent gyro error (rad/s).
+    fs : float
+        Sampling rate (Hz).
+    align_time : float
+        Window length (s).
+    lat : float
+        Latitude (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        One heading error (rad) per whole window.
+
+    Raises
+    ------
+    ValueError
+        If a window holds no sample.
     """
     e = as_array(east_gyro_error, "east_gyro_error", ndim=1, min_len=2)
     fs = check_positive(fs, "fs")
@@ -721,6 +1006,22 @@ def schuler_position_error(gyro_error, fs: float, *, radius: float = earth.A, g:
     convolution of the samples with the loop's pulse response (FFT, O(n log n)). A constant drift eps gives
     dp = -R eps (t - sin(w_s t)/w_s). (A toy: one horizontal channel, no Earth-rate coupling.)
     Returns dp at the end of each sample interval.
+
+    Parameters
+    ----------
+    gyro_error : (n,) array_like
+        Gyro error samples (rad/s).
+    fs : float
+        Sampling rate (Hz).
+    radius : float
+        Earth radius R (m).
+    g : float
+        Gravity (m/s^2).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) dp (m).
     """
 
     e = as_array(gyro_error, "gyro_error", ndim=1, min_len=1)

@@ -85,6 +85,23 @@ def check_enu_latitude(lat, name: str = "lat") -> np.ndarray:
     Raises ``ValueError`` naming ``name`` when a value lies in (pi/2, 90] ("looks like degrees"),
     beyond pi/2 otherwise, or within :data:`POLE_MARGIN` of a pole, where the ENU equations divide
     by cos L (sec L, tan L are infinite).
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+    name : str, optional
+        Argument name used in error messages (default ``"lat"``).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``lat`` as a float array.
+
+    Raises
+    ------
+    ValueError
+        As above: degrees, beyond pi/2, or at a pole.
     """
     lat = as_array(lat, name)
     if _degrees_latitude(lat):
@@ -100,6 +117,25 @@ def check_angles_rad(angles, name: str, limit: float = 2 * np.pi) -> np.ndarray:
 
     Raises ``ValueError`` naming ``name`` when some |angle| exceeds ``limit`` (default 2 pi):
     no attitude needs such an angle in rad, while 10 or 45 is an ordinary angle in degrees.
+
+    Parameters
+    ----------
+    angles : array_like
+        Angles, rad.
+    name : str
+        Argument name used in error messages.
+    limit : float, optional
+        The largest |angle| accepted, rad (default 2 pi).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``angles`` as a float array.
+
+    Raises
+    ------
+    ValueError
+        If some |angle| exceeds ``limit``.
     """
     angles = as_array(angles, name)
     if np.any(np.abs(angles) > limit):
@@ -146,6 +182,18 @@ def normal_gravity(lat, h=0.0):
 
     with ``m = omega^2 a^2 b / GM``; accurate to about 1e-6 m/s^2 up to ~20 km
     (the truncated series; valid for the heights of terrestrial and airborne INS).
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+    h : array_like, optional
+        Height above the ellipsoid, m (default 0).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Normal gravity, m/s^2 (a float for scalar input).
     """
     lat = _lat(lat)
     h = as_array(h, "h")
@@ -156,14 +204,38 @@ def normal_gravity(lat, h=0.0):
 
 
 def gravity_n(lat, h=0.0) -> np.ndarray:
-    """Normal gravity vector in the ENU navigation frame, ``g_n = [0, 0, -g(L, h)]`` (m/s^2)."""
+    """Normal gravity vector in the ENU navigation frame, ``g_n = [0, 0, -g(L, h)]`` (m/s^2).
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+    h : array_like, optional
+        Height above the ellipsoid, m (default 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``broadcast(lat, h).shape + (3,)``, m/s^2.
+    """
     g = np.asarray(normal_gravity(lat, h))
     zeros = np.zeros_like(g)
     return np.stack([zeros, zeros, -g], axis=-1)
 
 
 def earth_rate_n(lat) -> np.ndarray:
-    """Earth rate in the ENU frame, ``omega_ie^n = [0, omega cos L, omega sin L]`` (rad/s)."""
+    """Earth rate in the ENU frame, ``omega_ie^n = [0, omega cos L, omega sin L]`` (rad/s).
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``lat.shape + (3,)``, rad/s.
+    """
     lat = _lat(lat)
     return np.stack([np.zeros_like(lat), OMEGA_IE * np.cos(lat), OMEGA_IE * np.sin(lat)], axis=-1)
 
@@ -180,6 +252,11 @@ def transport_rate_n(lat, h, v_n) -> np.ndarray:
         Geodetic latitude (rad) and height (m).
     v_n : array_like, shape (..., 3)
         Velocity ``[v_E, v_N, v_U]`` in m/s; broadcast against ``lat`` and ``h``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(..., 3)``, rad/s.
     """
     lat = _lat(lat)
     h = as_array(h, "h")
@@ -196,6 +273,20 @@ def geodetic_to_ecef(lat, lon, h=0.0) -> np.ndarray:
 
     ``x = (R_N + h) cos L cos lon``, ``y = (R_N + h) cos L sin lon``,
     ``z = (R_N (1 - e^2) + h) sin L``. Returns shape ``broadcast(lat, lon, h).shape + (3,)``.
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+    lon : array_like
+        Longitude, rad.
+    h : array_like, optional
+        Height above the ellipsoid, m (default 0).
+
+    Returns
+    -------
+    numpy.ndarray
+        ECEF position, m, shape ``broadcast(lat, lon, h).shape + (3,)``.
     """
     lat = _lat(lat)
     lon = as_array(lon, "lon")
@@ -221,6 +312,21 @@ def ecef_to_geodetic(r) -> tuple:
     latitudes, including the poles). Converges to below 1e-9 m in a few iterations for
     points from deep below the surface to far above it; points within ``a/2`` of the
     Earth's centre (where the geodetic latitude is ill-defined) raise ``ValueError``.
+
+    Parameters
+    ----------
+    r : array_like, shape (..., 3)
+        ECEF positions, m.
+
+    Returns
+    -------
+    (lat, lon, h) : tuple of float or numpy.ndarray
+        Latitude and longitude in rad, height in m (floats for a single position).
+
+    Raises
+    ------
+    ValueError
+        If a position lies within a/2 of the Earth's centre.
     """
     r = as_array(r, "r", shape=(3,))
     if np.any(np.linalg.norm(r, axis=-1) < 0.5 * A):
@@ -246,6 +352,18 @@ def dcm_ne(lat, lon) -> np.ndarray:
         E = [-sin lon, cos lon, 0]
         N = [-sin L cos lon, -sin L sin lon, cos L]
         U = [cos L cos lon, cos L sin lon, sin L]
+
+    Parameters
+    ----------
+    lat : array_like
+        Geodetic latitude, rad.
+    lon : array_like
+        Longitude, rad.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``broadcast(lat, lon).shape + (3, 3)``.
     """
     lat = _lat(lat)
     lon = as_array(lon, "lon")

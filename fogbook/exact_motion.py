@@ -63,6 +63,20 @@ def coning_dtheta(half_angle, cone_rate, t0, t1) -> np.ndarray:
     ``[sin a (cos W t1 - cos W t0), sin a (sin W t1 - sin W t0), -W (1 - cos a)(t1 - t0)]``,
     evaluated with product formulas so that short intervals keep full precision.
     Returns shape ``broadcast(...) + (3,)``.
+
+    Parameters
+    ----------
+    half_angle : array_like
+        Half-cone angle alpha (rad).
+    cone_rate : array_like
+        Cone angular frequency Omega (rad/s).
+    t0, t1 : array_like
+        Interval start and end times (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The angular increment (rad), shape ``broadcast(half_angle, cone_rate, t0, t1) + (3,)``.
     """
     a, w, t0, t1 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (half_angle, cone_rate, t0, t1)))
     sa = np.sin(a)
@@ -73,7 +87,22 @@ def coning_dtheta(half_angle, cone_rate, t0, t1) -> np.ndarray:
 
 
 def coning_rate(half_angle, cone_rate, t) -> np.ndarray:
-    """Exact body rate of classic coning at ``t``; arguments broadcast; shape ``(..., 3)``."""
+    """Exact body rate of classic coning at ``t``; arguments broadcast; shape ``(..., 3)``.
+
+    Parameters
+    ----------
+    half_angle : array_like
+        Half-cone angle alpha (rad).
+    cone_rate : array_like
+        Cone angular frequency Omega (rad/s).
+    t : array_like
+        Times (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        omega_b (rad/s), shape ``broadcast(half_angle, cone_rate, t) + (3,)``.
+    """
     a, w, t = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (half_angle, cone_rate, t)))
     wt = w * t
     return np.stack([-w * np.sin(a) * np.sin(wt), w * np.sin(a) * np.cos(wt), -w * (1.0 - np.cos(a))], axis=-1)
@@ -84,6 +113,20 @@ def coning_rotvec(half_angle, cone_rate, t0, t1) -> np.ndarray:
 
     From ``dq = q_ib(t0)* ⊗ q_ib(t1) = [c^2 + s^2 cos u, c s (cos W t1 - cos W t0),
     c s (sin W t1 - sin W t0), -s^2 sin u]`` with ``u = W (t1 - t0)``.
+
+    Parameters
+    ----------
+    half_angle : array_like
+        Half-cone angle alpha (rad).
+    cone_rate : array_like
+        Cone angular frequency Omega (rad/s).
+    t0, t1 : array_like
+        Interval start and end times (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The rotation vector phi (rad, angle |phi| <= pi), shape ``broadcast(half_angle, cone_rate, t0, t1) + (3,)``.
     """
     a, w, t0, t1 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (half_angle, cone_rate, t0, t1)))
     c, s = np.cos(a / 2), np.sin(a / 2)
@@ -139,6 +182,13 @@ class ConingMotion:
     cone_rate : float
         Cone (coning) angular frequency ``Omega`` in rad/s (sign gives the sense);
         ``Omega = 2 pi f_cone`` for a coning frequency ``f_cone`` in Hz.
+
+    Raises
+    ------
+    ValueError
+        If ``half_angle`` is outside [0, pi/2] or either value is not finite.
+    TypeError
+        If ``cone_rate`` is not a scalar, or a value is not real numeric.
     """
 
     half_angle: float
@@ -153,7 +203,18 @@ class ConingMotion:
 
     # -- closed forms -----------------------------------------------------------------
     def q_ib(self, t) -> np.ndarray:
-        """Exact attitude quaternion body -> inertial at times ``t`` (..., 4)."""
+        """Exact attitude quaternion body -> inertial at times ``t`` (..., 4).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            q_ib (scalar first, unit norm), shape ``t.shape + (4,)``.
+        """
         t = _times(t, "t")
         a, w = self.half_angle, self.cone_rate
         wt = w * t
@@ -161,22 +222,65 @@ class ConingMotion:
         return np.stack([np.full_like(wt, c), s * np.cos(wt), s * np.sin(wt), np.zeros_like(wt)], axis=-1)
 
     def omega_b(self, t) -> np.ndarray:
-        """Exact body angular rate (rad/s) at times ``t`` (..., 3)."""
+        """Exact body angular rate (rad/s) at times ``t`` (..., 3).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            omega_b (rad/s), shape ``t.shape + (3,)``.
+        """
         return coning_rate(self.half_angle, self.cone_rate, _times(t, "t"))
 
     def dtheta(self, t0, t1) -> np.ndarray:
-        """Exact angular increment ``∫_{t0}^{t1} omega_b dt`` (closed form), shape (..., 3)."""
+        """Exact angular increment ``∫_{t0}^{t1} omega_b dt`` (closed form), shape (..., 3).
+
+        Parameters
+        ----------
+        t0, t1 : array_like
+            Interval start and end times (s), broadcast together.
+
+        Returns
+        -------
+        numpy.ndarray
+            The increment (rad), shape ``broadcast(t0, t1) + (3,)``.
+        """
         return coning_dtheta(self.half_angle, self.cone_rate, _times(t0, "t0"), _times(t1, "t1"))
 
     def rotvec_over(self, t0, t1) -> np.ndarray:
         """Exact rotation vector of the body from ``t0`` to ``t1`` (body frame at ``t0``), (..., 3).
 
         ``q_ib(t1) = q_ib(t0) ⊗ q(phi)``; principal value (rotation angle <= pi).
+
+        Parameters
+        ----------
+        t0, t1 : array_like
+            Interval start and end times (s), broadcast together.
+
+        Returns
+        -------
+        numpy.ndarray
+            The rotation vector phi (rad), shape ``broadcast(t0, t1) + (3,)``.
         """
         return coning_rotvec(self.half_angle, self.cone_rate, _times(t0, "t0"), _times(t1, "t1"))
 
     def coning_term_over(self, t0, t1) -> np.ndarray:
-        """Exact non-commutativity term ``rotvec_over(t0, t1) - dtheta(t0, t1)`` (..., 3)."""
+        """Exact non-commutativity term ``rotvec_over(t0, t1) - dtheta(t0, t1)`` (..., 3).
+
+        Parameters
+        ----------
+        t0, t1 : array_like
+            Interval start and end times (s), broadcast together.
+
+        Returns
+        -------
+        numpy.ndarray
+            The coning term (rad), shape ``broadcast(t0, t1) + (3,)``.
+        """
         return self.rotvec_over(t0, t1) - self.dtheta(t0, t1)
 
     def mean_coning_rate(self, h: float) -> float:
@@ -187,13 +291,52 @@ class ConingMotion:
         about z. This is the drift an algorithm that ignores coning (``phi = dtheta``)
         makes along the body z axis; for small alpha it is
         ``alpha^2 Omega / 2 (1 - sin(Omega h) / (Omega h))``.
+
+        Parameters
+        ----------
+        h : float
+            Attitude update interval (s), > 0.
+
+        Returns
+        -------
+        float
+            The mean coning rate about body z (rad/s).
+
+        Raises
+        ------
+        ValueError
+            If ``h`` is not > 0 or not finite.
+        TypeError
+            If ``h`` is not a real number.
         """
         h = check_positive(h, "h")
         return float(self.coning_term_over(0.0, h)[2] / h)
 
     # -- samplers -----------------------------------------------------------------------
     def increments(self, dt: float, n: int, t0: float = 0.0) -> np.ndarray:
-        """Exact increments over ``[t0 + k dt, t0 + (k+1) dt]``, k = 0..n-1, shape (n, 3)."""
+        """Exact increments over ``[t0 + k dt, t0 + (k+1) dt]``, k = 0..n-1, shape (n, 3).
+
+        Parameters
+        ----------
+        dt : float
+            Sample interval (s), > 0.
+        n : int
+            Number of samples, >= 1.
+        t0 : float, optional
+            Start time (s); default 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            Angular increments (rad), shape (n, 3).
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not > 0, ``n`` < 1, or ``t0`` is not a finite scalar.
+        TypeError
+            If ``n`` is not an integer, or ``dt``/``t0`` is not a real number.
+        """
         dt = check_positive(dt, "dt")
         n = check_int(n, "n", minimum=1)
         t0 = float(as_array(t0, "t0", ndim=0))
@@ -201,14 +344,58 @@ class ConingMotion:
         return self.dtheta(t0 + k * dt, t0 + (k + 1.0) * dt)
 
     def rates(self, dt: float, n: int, t0: float = 0.0) -> np.ndarray:
-        """Exact body rates sampled at ``t0 + k dt``, k = 0..n-1, shape (n, 3)."""
+        """Exact body rates sampled at ``t0 + k dt``, k = 0..n-1, shape (n, 3).
+
+        Parameters
+        ----------
+        dt : float
+            Sample interval (s), > 0.
+        n : int
+            Number of samples, >= 1.
+        t0 : float, optional
+            Start time (s); default 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            Body rates omega_b (rad/s) at the sample times, shape (n, 3).
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not > 0, ``n`` < 1, or ``t0`` is not a finite scalar.
+        TypeError
+            If ``n`` is not an integer, or ``dt``/``t0`` is not a real number.
+        """
         dt = check_positive(dt, "dt")
         n = check_int(n, "n", minimum=1)
         t0 = float(as_array(t0, "t0", ndim=0))
         return self.omega_b(t0 + np.arange(n, dtype=float) * dt)
 
     def to_truth(self, dt: float, n: int, t0: float = 0.0) -> ConingTruth:
-        """Sample the motion on ``n`` intervals of ``dt`` starting at ``t0``."""
+        """Sample the motion on ``n`` intervals of ``dt`` starting at ``t0``.
+
+        Parameters
+        ----------
+        dt : float
+            Sample interval (s), > 0.
+        n : int
+            Number of intervals, >= 1.
+        t0 : float, optional
+            Start time (s); default 0.
+
+        Returns
+        -------
+        ConingTruth
+            Node times, attitudes and rates at the n + 1 nodes and the n exact increments.
+
+        Raises
+        ------
+        ValueError
+            If ``dt`` is not > 0, ``n`` < 1, or ``t0`` is not a finite scalar.
+        TypeError
+            If ``n`` is not an integer, or ``dt``/``t0`` is not a real number.
+        """
         dt = check_positive(dt, "dt")
         n = check_int(n, "n", minimum=1)
         t0 = float(as_array(t0, "t0", ndim=0))

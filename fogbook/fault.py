@@ -81,8 +81,18 @@ _OUTLIER_METHODS = ("pauta", "grubbs", "chauvenet")
 class OutlierResult:
     """Outcome of :func:`reject_outliers`.
 
-    kept : (n,) bool, True for accepted points; cleaned : (n,) the data with rejected points NaN;
-    method : criterion used; n_rejected : count; residual : (n,) deviation from the trend used.
+    Attributes
+    ----------
+    kept : (n,) numpy.ndarray of bool
+        True for the accepted points.
+    cleaned : (n,) numpy.ndarray
+        The data with the rejected points set to NaN.
+    method : str
+        The criterion used ("pauta", "grubbs" or "chauvenet").
+    n_rejected : int
+        Number of rejected points.
+    residual : (n,) numpy.ndarray
+        Deviation r = x - trend from the trend of the last pass (data units).
     """
 
     kept: np.ndarray
@@ -92,7 +102,13 @@ class OutlierResult:
     residual: np.ndarray
 
     def summary(self) -> str:
-        """One line: method and how many points were rejected."""
+        """One line: method and how many points were rejected.
+
+        Returns
+        -------
+        str
+            ``"<method>: rejected <n_rejected> of <n> points"``.
+        """
         return f"{self.method}: rejected {self.n_rejected} of {self.kept.size} points"
 
 
@@ -173,9 +189,16 @@ def reject_outliers(x, method: str = "pauta", *, alpha: float = 0.05, trend_degr
 class FusionResult:
     """Outcome of :func:`adaptive_fusion`.
 
-    fused : (n,) fused record; weights : (k,) weight of each record (sum 1);
-    variances : (k,) noise variance estimated for each record; fused_variance : variance of the
-    fused record, 1 / sum(1/var_i) (the minimum over all weightings summing to 1).
+    Attributes
+    ----------
+    fused : (n,) numpy.ndarray
+        The fused record (NaN where every record is NaN).
+    weights : (k,) numpy.ndarray
+        Weight of each record, w_i = (1/var_i) / sum_j (1/var_j) (sum 1).
+    variances : (k,) numpy.ndarray
+        Noise variance estimated for each record (data units squared).
+    fused_variance : float
+        Variance of the fused record, 1 / sum(1/var_i) (the minimum over all weightings summing to 1).
     """
 
     fused: np.ndarray
@@ -184,7 +207,13 @@ class FusionResult:
     fused_variance: float
 
     def summary(self) -> str:
-        """Weights and the variance gain over the best single record."""
+        """Weights and the variance gain over the best single record.
+
+        Returns
+        -------
+        str
+            One line: the weights, the fused variance and the smallest single-record variance.
+        """
         w = ", ".join(f"{v:.3f}" for v in self.weights)
         return (f"weights [{w}], fused variance {self.fused_variance:.3g} "
                 f"(best single record {np.min(self.variances):.3g})")
@@ -236,6 +265,24 @@ def record_variances(records, variance: str = "diff") -> np.ndarray:
       sigma_i^2 — large for the best record when the others are much noisier.
 
     NaN points are skipped (each covariance over the points finite in both records).
+
+    Parameters
+    ----------
+    records : (k, n) array_like
+        k >= 2 records (rows) of n >= 3 points of one quantity; NaN marks a rejected point, inf is refused.
+    variance : {"diff", "sample", "cross", "cross-diff"}
+        The estimator (above); default "diff".
+
+    Returns
+    -------
+    numpy.ndarray
+        (k,) noise variance of each record (data units squared); the cross estimators may give values <= 0.
+
+    Raises
+    ------
+    ValueError
+        If ``records`` is not 2-D, holds inf, has fewer than 2 rows or 3 columns, ``variance`` is not one of
+        :data:`FUSION_VARIANCES`, or a record has too few finite points to estimate its variance.
     """
     X = _check_records(records)
     variance = check_choice(variance, "variance", FUSION_VARIANCES)
@@ -274,11 +321,22 @@ def adaptive_fusion(records, variance: str = "diff") -> FusionResult:
 
     Parameters
     ----------
-    records : (k, n) array, k >= 2.
-    variance : "diff" | "sample" | "cross" | "cross-diff".
+    records : (k, n) array_like
+        k >= 2 records (rows) of n >= 3 points of one quantity; NaN marks a rejected point, inf is refused.
+    variance : {"diff", "sample", "cross", "cross-diff"}
+        The noise-variance estimator of :func:`record_variances`; default "diff".
 
-    Raises ``ValueError`` when an estimated variance is not positive (a record without noise, or a
-    cross-covariance estimate swamped by its sampling noise: its weight would be infinite or negative).
+    Returns
+    -------
+    FusionResult
+        The fused record, the weights, the estimated variances and the fused variance.
+
+    Raises
+    ------
+    ValueError
+        When an estimated variance is not positive (a record without noise, or a cross-covariance estimate
+        swamped by its sampling noise: its weight would be infinite or negative); and, through
+        :func:`record_variances`, for a malformed ``records`` or an unknown ``variance``.
     """
     X = _check_records(records)
     var = record_variances(X, variance)
@@ -303,9 +361,20 @@ def adaptive_fusion(records, variance: str = "diff") -> FusionResult:
 class GreyAccuracy:
     """Accuracy of a grey model over its input points.
 
-    residual : (n,) x0 - fitted; relative_error : (n,) |residual| / x0; mean_relative_error :
-    mean over points 2..n (the first is fitted exactly by construction); C : posterior-variance
-    ratio S2/S1; P : small-error probability; grade : "I (good)" … "IV (unqualified)".
+    Attributes
+    ----------
+    residual : (n,) numpy.ndarray
+        x0 - fitted.
+    relative_error : (n,) numpy.ndarray
+        |residual| / |x0|.
+    mean_relative_error : float
+        Mean relative error over points 2..n (the first is fitted exactly by construction).
+    C : float
+        Posterior-variance ratio S2/S1 (inf when the data are constant).
+    P : float
+        Small-error probability, the fraction of |e(k) - mean e| < 0.6745 S1 over points 2..n.
+    grade : str
+        "I (good)", "II (qualified)", "III (just qualified)" or "IV (unqualified)".
     """
 
     residual: np.ndarray
@@ -316,7 +385,13 @@ class GreyAccuracy:
     grade: str
 
     def summary(self) -> str:
-        """One line: mean relative error, C, P and the grade."""
+        """One line: mean relative error, C, P and the grade.
+
+        Returns
+        -------
+        str
+            The mean relative error (%), C, P and the grade.
+        """
         return (f"mean relative error {100 * self.mean_relative_error:.3f} %, C = {self.C:.4f}, P = {self.P:.3f}: "
                 f"grade {self.grade}")
 
@@ -335,6 +410,23 @@ def grey_accuracy(x0, fitted) -> GreyAccuracy:
     """Accuracy of ``fitted`` against the data ``x0`` (points 2..n; the first is the initial condition).
 
     S1 = std(x0), S2 = std(e(2..n)), C = S2/S1, P = fraction of |e(k) - mean e| < 0.6745 S1.
+
+    Parameters
+    ----------
+    x0 : (n,) array_like
+        The data.
+    fitted : (n,) array_like
+        The model's values at the same points.
+
+    Returns
+    -------
+    GreyAccuracy
+        Residuals, relative errors, C, P and the grade.
+
+    Raises
+    ------
+    ValueError
+        Through the argument checks, if ``x0`` is not 1-D or not finite, or ``fitted`` has not its shape.
     """
     x0 = as_array(x0, "x0", ndim=1)
     fitted = as_array(fitted, "fitted", ndim=1, shape=(x0.size,))
@@ -368,8 +460,20 @@ def _expm1_over(a):
 class GreyModel:
     """A fitted GM(1,1) (see :func:`gm11`).
 
-    x0 : (n,) input; a : development coefficient; b : grey input; background : weight lam or
-    "exp"; initial : "first" or "last"; fitted : (n,) restored x0_hat over the input points.
+    Attributes
+    ----------
+    x0 : (n,) numpy.ndarray
+        The input data.
+    a : float
+        Development coefficient.
+    b : float
+        Grey input.
+    background : str or float
+        "mean" or the background weight lam in [0, 1].
+    initial : str
+        Initial condition, "first" or "last".
+    fitted : (n,) numpy.ndarray
+        The restored x0_hat over the input points.
     """
 
     x0: np.ndarray
@@ -391,17 +495,40 @@ class GreyModel:
         return np.where(k == 1, first, out)
 
     def predict(self, steps: int) -> np.ndarray:
-        """The next ``steps`` values x0_hat(n+1 … n+steps)."""
+        """The next ``steps`` values x0_hat(n+1 … n+steps).
+
+        Parameters
+        ----------
+        steps : int
+            Number of values to forecast (>= 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            (steps,) the forecasts, in the data's unit.
+        """
         steps = check_int(steps, "steps", minimum=1)
         n = self.x0.size
         return self._x0hat(np.arange(n + 1, n + steps + 1))
 
     def accuracy(self) -> GreyAccuracy:
-        """Residual and relative errors, C, P and the grade."""
+        """Residual and relative errors, C, P and the grade.
+
+        Returns
+        -------
+        GreyAccuracy
+            :func:`grey_accuracy` of the fit over the input points.
+        """
         return grey_accuracy(self.x0, self.fitted)
 
     def summary(self) -> str:
-        """a, b and the accuracy line."""
+        """a, b and the accuracy line.
+
+        Returns
+        -------
+        str
+            One line: a, b and :meth:`GreyAccuracy.summary`.
+        """
         return f"GM(1,1): a = {self.a:.6g}, b = {self.b:.6g}; " + self.accuracy().summary()
 
 
@@ -418,10 +545,13 @@ def gm11(x0, background="mean", initial: str = "first") -> GreyModel:
 
     Parameters
     ----------
-    x0 : (n,) positive, finite data, n >= 4 (equally spaced).
-    background : "mean" (z1 = (x1(k) + x1(k-1))/2, the classical model) or a weight lam in [0, 1]
+    x0 : (n,) array_like
+        Positive, finite data, n >= 4 (equally spaced).
+    background : "mean" or float
+        "mean" (z1 = (x1(k) + x1(k-1))/2, the classical model) or a weight lam in [0, 1]
         (z1 = lam x1(k) + (1 - lam) x1(k-1); see :func:`optimal_background`).
-    initial : "first" (classical: x1_hat(1) = x0(1)) or "last" (new-information initial
+    initial : {"first", "last"}
+        "first" (classical: x1_hat(1) = x0(1)) or "last" (new-information initial
         condition: the response passes through x1(n), the newest point).
 
     Returns
@@ -429,6 +559,13 @@ def gm11(x0, background="mean", initial: str = "first") -> GreyModel:
     GreyModel
         ``a``, ``b``, ``fitted`` (the restored x0_hat over the input), ``predict(steps)``,
         ``accuracy()``.
+
+    Raises
+    ------
+    ValueError
+        If the least-squares fit gives a non-finite a or b (degenerate data); and, through the checks, if
+        ``x0`` has fewer than 4 points or a point <= 0, ``background`` is neither "mean" nor in [0, 1], or
+        ``initial`` is neither "first" nor "last".
     """
     x0 = _check_series(x0)
     initial = check_choice(initial, "initial", ("first", "last"))
@@ -445,7 +582,26 @@ def gm11(x0, background="mean", initial: str = "first") -> GreyModel:
 
 
 def optimal_background(x0, initial: str = "first") -> GreyModel:
-    """GM(1,1) with the background weight lam in [0, 1] that minimises the mean relative error (Book §6.3.2)."""
+    """GM(1,1) with the background weight lam in [0, 1] that minimises the mean relative error (Book §6.3.2).
+
+    Parameters
+    ----------
+    x0 : (n,) array_like
+        Positive, finite data, n >= 4 (equally spaced).
+    initial : {"first", "last"}
+        Initial condition, as in :func:`gm11`.
+
+    Returns
+    -------
+    GreyModel
+        :func:`gm11` with ``background`` set to the optimal lam (bounded search, tolerance 1e-6).
+
+    Raises
+    ------
+    ValueError
+        Through the checks, if ``x0`` has fewer than 4 points or a point <= 0, or ``initial`` is unknown; and
+        if a least-squares fit fails (degenerate data).
+    """
     from scipy.optimize import minimize_scalar  # lazy: scipy.optimize costs ~1 s to import
 
     x0 = _check_series(x0)
@@ -471,7 +627,17 @@ def optimal_background(x0, initial: str = "first") -> GreyModel:
 
 @dataclass(frozen=True)
 class DiscreteGreyModel:
-    """A fitted DGM(1,1) (see :func:`dgm11`): beta1, beta2, fitted (n,) over the input."""
+    """A fitted DGM(1,1) (see :func:`dgm11`).
+
+    Attributes
+    ----------
+    x0 : (n,) numpy.ndarray
+        The input data.
+    beta1, beta2 : float
+        Coefficients of x1(k+1) = beta1 x1(k) + beta2.
+    fitted : (n,) numpy.ndarray
+        The restored x0_hat over the input points.
+    """
 
     x0: np.ndarray
     beta1: float
@@ -486,17 +652,40 @@ class DiscreteGreyModel:
         return p * self.x0[0] + self.beta2 * geo
 
     def predict(self, steps: int) -> np.ndarray:
-        """The next ``steps`` values."""
+        """The next ``steps`` values.
+
+        Parameters
+        ----------
+        steps : int
+            Number of values to forecast (>= 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            (steps,) the forecasts x0_hat(n+1 … n+steps), in the data's unit.
+        """
         steps = check_int(steps, "steps", minimum=1)
         k = np.arange(self.x0.size + 1, self.x0.size + steps + 1)
         return self._x1hat(k) - self._x1hat(k - 1)
 
     def accuracy(self) -> GreyAccuracy:
-        """Accuracy over the input points."""
+        """Accuracy over the input points.
+
+        Returns
+        -------
+        GreyAccuracy
+            :func:`grey_accuracy` of the fit.
+        """
         return grey_accuracy(self.x0, self.fitted)
 
     def summary(self) -> str:
-        """beta1, beta2 and the accuracy line."""
+        """beta1, beta2 and the accuracy line.
+
+        Returns
+        -------
+        str
+            One line: beta1, beta2 and :meth:`GreyAccuracy.summary`.
+        """
         return f"DGM(1,1): beta1 = {self.beta1:.6g}, beta2 = {self.beta2:.6g}; " + self.accuracy().summary()
 
 
@@ -508,6 +697,22 @@ def dgm11(x0) -> DiscreteGreyModel:
     Unlike GM(1,1), which switches from the difference equation to the differential equation
     to restore its fit, DGM(1,1) fits and restores with the same equation, so it reproduces a
     homogeneous exponential sequence x0(k) = c q^k exactly (beta1 = q, beta2 = c q).
+
+    Parameters
+    ----------
+    x0 : (n,) array_like
+        Positive, finite data, n >= 4 (equally spaced).
+
+    Returns
+    -------
+    DiscreteGreyModel
+        beta1, beta2 and the fit over the input points.
+
+    Raises
+    ------
+    ValueError
+        If the least-squares fit gives non-finite coefficients (degenerate data); and, through the checks, if
+        ``x0`` has fewer than 4 points or a point <= 0.
     """
     x0 = _check_series(x0)
     x1 = np.cumsum(x0)
@@ -524,7 +729,19 @@ def dgm11(x0) -> DiscreteGreyModel:
 
 @dataclass(frozen=True)
 class ResidualCorrectedModel:
-    """GM(1,1) plus a GM(1,1) of its (shifted) residuals (see :func:`gm11_residual_corrected`)."""
+    """GM(1,1) plus a GM(1,1) of its (shifted) residuals (see :func:`gm11_residual_corrected`).
+
+    Attributes
+    ----------
+    base : GreyModel
+        The GM(1,1) of the data.
+    residual_model : GreyModel or None
+        The GM(1,1) of the shifted residuals e + shift; None when there are fewer than 4 residuals or all are 0.
+    shift : float
+        The shift c = 2 max|e| (0 without a residual model).
+    fitted : (n,) numpy.ndarray
+        The corrected fit over the input points.
+    """
 
     base: GreyModel
     residual_model: GreyModel | None
@@ -532,14 +749,32 @@ class ResidualCorrectedModel:
     fitted: np.ndarray
 
     def predict(self, steps: int) -> np.ndarray:
-        """Base forecast plus the residual model's forecast."""
+        """Base forecast plus the residual model's forecast.
+
+        Parameters
+        ----------
+        steps : int
+            Number of values to forecast (>= 1).
+
+        Returns
+        -------
+        numpy.ndarray
+            (steps,) the base forecast plus the residual forecast minus the shift (the base forecast alone
+            without a residual model).
+        """
         p = self.base.predict(steps)
         if self.residual_model is None:
             return p
         return p + self.residual_model.predict(steps) - self.shift
 
     def accuracy(self) -> GreyAccuracy:
-        """Accuracy of the corrected fit (same definitions as :meth:`GreyModel.accuracy`)."""
+        """Accuracy of the corrected fit (same definitions as :meth:`GreyModel.accuracy`).
+
+        Returns
+        -------
+        GreyAccuracy
+            :func:`grey_accuracy` of the corrected fit.
+        """
         return grey_accuracy(self.base.x0, self.fitted)
 
 
@@ -549,7 +784,27 @@ def gm11_residual_corrected(x0, background="mean", initial: str = "first") -> Re
     The residuals e(k) = x0(k) - x0_hat(k), k = 2..n, are shifted to be positive,
     e'(k) = e(k) + c with c = 2 max|e| (so the shifted series varies by at most a factor 3
     and a GM(1,1) can follow it), modelled by a second GM(1,1) and added back:
-    x0_corrected = x0_hat + e'_hat - c. With fewer than 4 residuals the base model is returned.
+    x0_corrected = x0_hat + e'_hat - c. With fewer than 4 residuals (or all of them 0) the base fit is kept and
+    ``residual_model`` is None.
+
+    Parameters
+    ----------
+    x0 : (n,) array_like
+        Positive, finite data, n >= 4 (equally spaced).
+    background : "mean" or float
+        Background value of both GM(1,1) fits, as in :func:`gm11`.
+    initial : {"first", "last"}
+        Initial condition of both fits, as in :func:`gm11`.
+
+    Returns
+    -------
+    ResidualCorrectedModel
+        The base model, the residual model (or None), the shift and the corrected fit.
+
+    Raises
+    ------
+    ValueError
+        Through :func:`gm11`, for invalid data or arguments.
     """
     base = gm11(x0, background=background, initial=initial)
     e = base.x0[1:] - base.fitted[1:]
@@ -593,6 +848,24 @@ def rolling_forecast(x, window: int = 6) -> np.ndarray:
     out[k] is the GM(1,1) forecast of x[k] from x[k-window … k-1] (the oldest point leaves as
     the newest enters: the metabolic, equal-dimension model); out[:window] is NaN.
     ``x`` may have leading batch axes (..., n); the data must be positive.
+
+    Parameters
+    ----------
+    x : (..., n) array_like
+        Positive, finite data, equally spaced along the last axis.
+    window : int
+        Number of past points in each model (>= 4); default 6.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n) the forecasts, NaN over the first ``window`` points.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` has no more than ``window`` points along its last axis or a point <= 0 (and, through the checks,
+        if ``window`` < 4 or ``x`` is not finite).
     """
     x = as_array(x, "x", ndim=None)
     window = check_int(window, "window", minimum=4)
@@ -607,7 +880,20 @@ def rolling_forecast(x, window: int = 6) -> np.ndarray:
 
 
 def rolling_forecast_reference(x, window: int = 6) -> np.ndarray:
-    """Plain reference of :func:`rolling_forecast` for 1-D x: one :func:`gm11` per window."""
+    """Plain reference of :func:`rolling_forecast` for 1-D x: one :func:`gm11` per window.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        Positive, finite data.
+    window : int
+        Number of past points in each model (>= 4); default 6.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) the forecasts, NaN over the first ``window`` points.
+    """
     x = as_array(x, "x", ndim=1)
     window = check_int(window, "window", minimum=4)
     out = np.full(x.size, np.nan)
@@ -628,6 +914,16 @@ def grey_forecast_variance_factor(window: int) -> float:
     at k = w + 1; its variance is sigma^2 (1/m + (w + 1 - kbar)^2 / Sxx) with kbar = (w + 2)/2 and
     Sxx = m (m^2 - 1)/12, and the new point adds sigma^2 (2.1 for w = 6; checked against the
     numerical gradient of the forecast).
+
+    Parameters
+    ----------
+    window : int
+        Number w of past fixes in the model (>= 4).
+
+    Returns
+    -------
+    float
+        The ratio kappa (dimensionless).
     """
     w = check_int(window, "window", minimum=4)
     m = w - 1
@@ -636,12 +932,20 @@ def grey_forecast_variance_factor(window: int) -> float:
 
 @dataclass(frozen=True)
 class GreyCheck:
-    """Outcome of :func:`grey_gnss_check` (n fixes, d axes).
+    """Outcome of :func:`grey_gnss_check` (n fixes, d axes; leading batch axes as in ``z``).
 
-    pred : (n, d) grey forecasts (NaN over the first ``window`` fixes); stat : (n,) normalised
-    squared residual sum_i ((z_i - pred_i) / (sigma_i sqrt kappa))^2, about chi-square(d) on
-    fault-free data; alarm : (n,) stat > threshold; bridged : (n, d) the fixes with rejected or
-    missing ones replaced by the forecast.
+    Attributes
+    ----------
+    pred : (n, d) numpy.ndarray
+        Grey forecasts (NaN over the first ``window`` fixes).
+    stat : (n,) numpy.ndarray
+        Normalised squared residual sum_i ((z_i - pred_i) / (sigma_i sqrt kappa))^2, about chi-square(d) on
+        fault-free data (kappa of :func:`grey_forecast_variance_factor`; NaN over the first ``window`` fixes
+        and at outages).
+    alarm : (n,) numpy.ndarray of bool
+        stat > threshold.
+    bridged : (n, d) numpy.ndarray
+        The fixes with rejected or missing ones replaced by the forecast.
     """
 
     pred: np.ndarray
@@ -650,7 +954,13 @@ class GreyCheck:
     bridged: np.ndarray
 
     def summary(self) -> str:
-        """Counts of alarms."""
+        """Counts of alarms.
+
+        Returns
+        -------
+        str
+            ``"<alarms> of <fixes> fixes rejected and bridged"``.
+        """
         return f"{int(self.alarm.sum())} of {self.alarm.size} fixes rejected and bridged"
 
 
@@ -671,12 +981,30 @@ def grey_gnss_check(z, sigma, window: int = 6, threshold: float = math.inf, offs
 
     Parameters
     ----------
-    z : (n, d) or (..., n, d) fixes (e.g. ENU positions in m); NaN rows are outages.
-    sigma : (d,) noise standard deviation of each axis.
-    window : number of past fixes in the model (>= 4).
-    threshold : alarm level of the statistic (inf: never reject; only outages are bridged).
-    offset : positive shift applied to each window.
-    max_bridge : longest run of consecutive bridged fixes before a valid fix is accepted again.
+    z : (n, d) or (..., n, d) array_like
+        Fixes (e.g. ENU positions in m); NaN rows are outages, inf is refused.
+    sigma : (d,) array_like
+        Noise standard deviation of each axis (unit of ``z``).
+    window : int
+        Number of past fixes in the model (>= 4).
+    threshold : float
+        Alarm level of the statistic (> 0; inf, the default: never reject, only outages are bridged).
+    offset : float
+        Positive shift applied to each window (unit of ``z``).
+    max_bridge : int
+        Longest run of consecutive bridged fixes before a valid fix is accepted again (>= 1).
+
+    Returns
+    -------
+    GreyCheck
+        Forecasts, statistics, alarms and the bridged fixes.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` has fewer than 2 dimensions, holds inf, or has no more than ``window`` fixes; if ``sigma`` is not
+        (d,) or not > 0 on every axis; if ``threshold`` is not > 0; or if one of the first ``window`` fixes is
+        NaN. Through the checks also for ``window`` < 4, ``offset`` <= 0 or ``max_bridge`` < 1.
     """
     z = as_array(z, "z", finite=False)
     if z.ndim < 2:
@@ -734,6 +1062,25 @@ def hybrid_statistic(filter_nis, grey_stat, window: int = 3) -> np.ndarray:
     chi-square with L (m + d) degrees of freedom on fault-free data when both are consistent
     and independent. NaN entries count as 0; the first L - 1 values use the fixes available.
     Works on (..., n) arrays.
+
+    Parameters
+    ----------
+    filter_nis : (..., n) array_like
+        The filter's normalised innovation squared per fix (NaN: none).
+    grey_stat : (..., n) array_like
+        The grey GNSS statistic per fix (:attr:`GreyCheck.stat`), the shape of ``filter_nis``.
+    window : int
+        Number L of fixes summed (>= 1); default 3.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., n) the hybrid statistic h_k.
+
+    Raises
+    ------
+    ValueError
+        If ``filter_nis`` and ``grey_stat`` differ in shape (and, through the checks, if ``window`` < 1).
     """
     a = as_array(filter_nis, "filter_nis", finite=False)
     b = as_array(grey_stat, "grey_stat", finite=False)
@@ -751,10 +1098,20 @@ def hybrid_statistic(filter_nis, grey_stat, window: int = 3) -> np.ndarray:
 class DetectionStats:
     """Detection performance of a statistic with a threshold over R runs.
 
-    threshold; false_alarm_rate : fraction of fault-free epochs (before the onset) that alarm;
-    detection_rate : fraction of runs with an alarm within ``horizon`` epochs of the onset;
-    missed_rate : 1 - detection_rate; mean_delay, median_delay : epochs from onset to the first
-    alarm, over the detected runs (NaN if none); delays : (R,) delay per run (NaN if missed).
+    Attributes
+    ----------
+    threshold : float
+        The alarm level.
+    false_alarm_rate : float
+        Fraction of fault-free epochs (from ``start`` to before the onset) that alarm.
+    detection_rate : float
+        Fraction of runs with an alarm within ``horizon`` epochs of the onset.
+    missed_rate : float
+        1 - detection_rate.
+    mean_delay, median_delay : float
+        Epochs from onset to the first alarm, over the detected runs (NaN if none).
+    delays : (R,) numpy.ndarray
+        Delay per run in epochs (NaN if missed).
     """
 
     threshold: float
@@ -766,7 +1123,13 @@ class DetectionStats:
     delays: np.ndarray
 
     def summary(self) -> str:
-        """One line of the rates and delay."""
+        """One line of the rates and delay.
+
+        Returns
+        -------
+        str
+            The threshold, the false-alarm rate (% of epochs), the missed rate (% of runs) and the mean delay.
+        """
         return (f"threshold {self.threshold:.3g}: false alarms {100 * self.false_alarm_rate:.2f} % of epochs, "
                 f"missed {100 * self.missed_rate:.1f} % of runs, mean delay {self.mean_delay:.2f} epochs")
 
@@ -787,11 +1150,27 @@ def detection_statistics(stat, onset: int, threshold: float, horizon: int = 30, 
 
     Parameters
     ----------
-    stat : (R, n) statistic of R runs (NaN counts as no alarm).
-    onset : epoch index at which the fault starts (the same in every run).
-    threshold : alarm level.
-    horizon : epochs after the onset within which an alarm counts as a detection.
-    start : first epoch counted for false alarms (skip the filter's start-up).
+    stat : (R, n) or (n,) array_like
+        Statistic of R runs (one run when 1-D); NaN counts as no alarm.
+    onset : int
+        Epoch index at which the fault starts (the same in every run, >= 1).
+    threshold : float
+        Alarm level.
+    horizon : int
+        Epochs after the onset within which an alarm counts as a detection (>= 1; onset + horizon <= n).
+    start : int
+        First epoch counted for false alarms (skip the filter's start-up); default 0.
+
+    Returns
+    -------
+    DetectionStats
+        The rates and delays at ``threshold``.
+
+    Raises
+    ------
+    ValueError
+        If ``start`` is not before ``onset``; through the checks, if onset + horizon exceeds the epochs of
+        ``stat``, ``onset`` or ``horizon`` < 1, or ``start`` < 0.
     """
     S, onset, horizon = _check_stat(stat, onset, horizon)
     start = check_int(start, "start", minimum=0)
@@ -811,8 +1190,19 @@ def detection_statistics(stat, onset: int, threshold: float, horizon: int = 30, 
 
 @dataclass(frozen=True)
 class RocCurve:
-    """Receiver operating characteristic over thresholds: thresholds (t,), false_alarm (t,),
-    detection (t,), mean_delay (t,) in epochs; ``auc`` the area under P_D(P_FA)."""
+    """Receiver operating characteristic over thresholds; ``auc`` the area under P_D(P_FA).
+
+    Attributes
+    ----------
+    thresholds : (t,) numpy.ndarray
+        The alarm levels.
+    false_alarm : (t,) numpy.ndarray
+        False-alarm rate at each threshold.
+    detection : (t,) numpy.ndarray
+        Detection rate at each threshold.
+    mean_delay : (t,) numpy.ndarray
+        Mean detection delay at each threshold (epochs; NaN where nothing is detected).
+    """
 
     thresholds: np.ndarray
     false_alarm: np.ndarray
@@ -828,17 +1218,53 @@ class RocCurve:
         return float(np.trapezoid(pd[order], fa[order]))
 
     def detection_at(self, false_alarm: float) -> float:
-        """Largest detection rate with a false-alarm rate <= ``false_alarm``."""
+        """Largest detection rate with a false-alarm rate <= ``false_alarm``.
+
+        Parameters
+        ----------
+        false_alarm : float
+            The largest false-alarm rate allowed (a fraction).
+
+        Returns
+        -------
+        float
+            The detection rate (0 when no threshold meets the bound).
+        """
         ok = self.false_alarm <= false_alarm
         return float(self.detection[ok].max()) if ok.any() else 0.0
 
     def summary(self) -> str:
-        """AUC and the detection rate at 1 % false alarms."""
+        """AUC and the detection rate at 1 % false alarms.
+
+        Returns
+        -------
+        str
+            One line: the AUC and :meth:`detection_at` (0.01) in %.
+        """
         return f"AUC {self.auc:.3f}, detection {100 * self.detection_at(0.01):.1f} % at <= 1 % false alarms"
 
 
 def roc_curve(stat, onset: int, thresholds, horizon: int = 30, start: int = 0) -> RocCurve:
-    """ROC of ``stat > threshold`` over ``thresholds`` (see :func:`detection_statistics`)."""
+    """ROC of ``stat > threshold`` over ``thresholds`` (see :func:`detection_statistics`).
+
+    Parameters
+    ----------
+    stat : (R, n) or (n,) array_like
+        Statistic of R runs; NaN counts as no alarm.
+    onset : int
+        Epoch index at which the fault starts (>= 1).
+    thresholds : (t,) array_like
+        The alarm levels (at least one).
+    horizon : int
+        Epochs after the onset within which an alarm counts as a detection; default 30.
+    start : int
+        First epoch counted for false alarms; default 0.
+
+    Returns
+    -------
+    RocCurve
+        False-alarm rate, detection rate and mean delay at each threshold.
+    """
     th = as_array(thresholds, "thresholds", ndim=1, min_len=1)
     rows = [detection_statistics(stat, onset, t, horizon, start) for t in th]
     return RocCurve(thresholds=th, false_alarm=np.array([r.false_alarm_rate for r in rows]),

@@ -15,7 +15,7 @@ wraps :class:`filterpy.kalman.KalmanFilter` and
   is a pure prediction step; a partly NaN row updates with the finite part),
 * records innovations, their covariances and the normalised innovation squared.
 
-Equations (discrete linear model x_k = F x_{k-1} + w, z_k = H x_k + v):
+Equations (discrete linear model x_k = F x_{k-1} + w, z_k = H x_k + v)::
 
     predict:  x- = F x,  P- = F P F' + Q
     update:   y = z - H x-,  S = H P- H' + R,  K = P- H' S^-1
@@ -86,6 +86,16 @@ def check_covariance(P, name: str, dim: int | None = None, *, definite: bool = T
         semi-definite (smallest eigenvalue >= -rtol * largest).
     rtol : float
         Relative tolerance of the symmetry (and semi-definiteness) test.
+
+    Returns
+    -------
+    numpy.ndarray
+        P, symmetrised.
+
+    Raises
+    ------
+    ValueError
+        Unless P is a square (dim x dim), symmetric, positive (semi-)definite matrix.
     """
     P = as_array(P, name, ndim=2)
     if P.shape[0] != P.shape[1]:
@@ -150,6 +160,11 @@ class LinearKF:
     x, P : current estimate and covariance.
     innov, S : last innovation (NaN where not measured) and its covariance.
     nis : last normalised innovation squared (NaN after a prediction-only step).
+
+    Raises
+    ------
+    ValueError
+        If x0 is empty, or F, H, Q, R, P0 do not fit it (shapes, covariances).
     """
 
     def __init__(self, F, H, Q, R, x0, P0):
@@ -219,7 +234,15 @@ class LinearKF:
 
     # steps -----------------------------------------------------------------
     def predict(self, F=None, Q=None) -> None:
-        """Time update ``x = F x``, ``P = F P F' + Q`` (optionally with this step's F, Q)."""
+        """Time update ``x = F x``, ``P = F P F' + Q``.
+
+        Parameters
+        ----------
+        F : (n, n) array_like, optional
+            This step's transition (default the filter's).
+        Q : (n, n) array_like, optional
+            This step's process noise (default the filter's).
+        """
         F = None if F is None else as_array(F, "F", shape=(self.dim_x, self.dim_x), ndim=2)
         Q = None if Q is None else as_array(Q, "Q", shape=(self.dim_x, self.dim_x), ndim=2)
         self._predict(F, Q)
@@ -232,6 +255,20 @@ class LinearKF:
         """Measurement update with ``z`` (m,); NaN components are not used.
 
         A fully NaN ``z`` leaves x and P unchanged and sets ``nis`` to NaN.
+
+        Parameters
+        ----------
+        z : (m,) array_like
+            The measurement.
+        H : (m, n) array_like, optional
+            This step's measurement matrix (default the filter's).
+        R : (m, m) array_like, optional
+            This step's measurement noise (needed when H has another number of rows).
+
+        Raises
+        ------
+        ValueError
+            If H, R or z do not fit, or z holds inf.
         """
         H = self._kf.H if H is None else as_array(H, "H", ndim=2)
         if H.shape[1] != self.dim_x:
@@ -284,10 +321,13 @@ class KFRun:
 
     Attributes
     ----------
-    x : (n, d) posterior estimates; P : (n, d, d) posterior covariances.
-    x_prior : (n, d) predictions before each update; P_prior : (n, d, d).
-    innov : (n, m) innovations (NaN where not measured); S : (n, m, m) their covariances.
-    nis : (n,) normalised innovation squared (NaN on prediction-only steps);
+    x : (n, d) posterior estimates.
+    P : (n, d, d) posterior covariances.
+    x_prior : (n, d) predictions before each update.
+    P_prior : (n, d, d) their covariances.
+    innov : (n, m) innovations (NaN where not measured).
+    S : (n, m, m) their covariances.
+    nis : (n,) normalised innovation squared (NaN on prediction-only steps).
     dof : (n,) number of measured components at each step.
     """
 
@@ -328,6 +368,11 @@ def run_linear(F, H, Q, R, x0, P0, zs) -> KFRun:
     Returns
     -------
     KFRun
+
+    Raises
+    ------
+    ValueError
+        If ``zs`` is empty or holds inf, or the model does not fit (as :class:`LinearKF`).
     """
     x0 = as_array(x0, "x0", ndim=1)
     d = x0.size
@@ -372,7 +417,14 @@ def run_linear(F, H, Q, R, x0, P0, zs) -> KFRun:
 
 @dataclass(frozen=True)
 class SmootherResult:
-    """Rauch–Tung–Striebel smoothed estimates: x (n, d), P (n, d, d), gain C (n, d, d)."""
+    """Rauch–Tung–Striebel smoothed estimates.
+
+    Attributes
+    ----------
+    x : (n, d) smoothed estimates.
+    P : (n, d, d) their covariances.
+    gain : (n, d, d) the smoother gains C.
+    """
 
     x: np.ndarray
     P: np.ndarray
@@ -398,6 +450,11 @@ def rts_smooth(run: KFRun, F) -> SmootherResult:
     -------
     SmootherResult
         ``x[k]``, ``P[k]`` condition on all n measurements.
+
+    Raises
+    ------
+    TypeError
+        If ``run`` is not a KFRun.
     """
     if not isinstance(run, KFRun):
         raise TypeError(f"run must be a KFRun from run_linear, got {type(run).__name__}")
@@ -452,7 +509,20 @@ def nees(err, P) -> np.ndarray:
 
 
 def nis(innov, S) -> np.ndarray:
-    """Normalised innovation squared ``y' S^-1 y`` over leading axes (NaN rows give NaN)."""
+    """Normalised innovation squared ``y' S^-1 y`` over leading axes (NaN rows give NaN).
+
+    Parameters
+    ----------
+    innov : (..., m) array_like
+        Innovations y.
+    S : (..., m, m) array_like
+        Their covariances.
+
+    Returns
+    -------
+    numpy.ndarray
+        (...,) NIS.
+    """
     return _quadratic_form(innov, S, "innov", "S")
 
 
@@ -461,6 +531,25 @@ def chi2_bounds(dof: int, n_runs: int = 1, prob: float = 0.95) -> tuple[float, f
 
     n_runs * mean ~ chi2(n_runs * dof), so the interval of the averaged NEES/NIS is
     ``chi2.ppf([(1-prob)/2, (1+prob)/2], n_runs*dof) / n_runs``.
+
+    Parameters
+    ----------
+    dof : int
+        Degrees of freedom of one value.
+    n_runs : int
+        Values averaged.
+    prob : float
+        Two-sided probability, in (0, 1).
+
+    Returns
+    -------
+    (float, float)
+        The interval.
+
+    Raises
+    ------
+    ValueError
+        If ``prob`` is outside (0, 1).
     """
     from scipy.stats import chi2  # lazy: scipy.stats costs ~0.3 s to import
 
@@ -501,6 +590,11 @@ class UKF:
     the linear Kalman filter (to 1e-14 with alpha = 0.5; the sigma-point weights
     grow as 1/alpha^2, so alpha = 1e-3 loses about 1e-9 relative to cancellation);
     the covariance is symmetrised after every step.
+
+    Raises
+    ------
+    TypeError
+        If ``fx`` or ``hx`` is not callable.
     """
 
     def __init__(self, fx: Callable, hx: Callable, Q, R, x0, P0, dt: float = 1.0,
@@ -539,12 +633,35 @@ class UKF:
         return self._ukf.P
 
     def predict(self, dt: float | None = None, **fx_args) -> None:
-        """Propagate sigma points through ``fx``."""
+        """Propagate sigma points through ``fx``.
+
+        Parameters
+        ----------
+        dt : float, optional
+            Step (default the filter's).
+        **fx_args
+            Passed to ``fx``.
+        """
         self._ukf.predict(dt=dt, **fx_args)
         self._ukf.P = _symmetrize(self._ukf.P)
 
     def update(self, z, R=None, **hx_args) -> None:
-        """Measurement update; an all-NaN ``z`` skips the update (partial NaN is not supported)."""
+        """Measurement update; an all-NaN ``z`` skips the update (partial NaN is not supported).
+
+        Parameters
+        ----------
+        z : (m,) array_like
+            The measurement.
+        R : (m, m) array_like, optional
+            This step's measurement noise.
+        **hx_args
+            Passed to ``hx``.
+
+        Raises
+        ------
+        ValueError
+            If ``z`` has the wrong size or is partly NaN.
+        """
         z = as_array(z, "z", finite=False).reshape(-1)
         if z.size != self.dim_z:
             raise ValueError(f"z must have {self.dim_z} components, got {z.size}")
@@ -565,7 +682,15 @@ class UKF:
 
 @dataclass(frozen=True)
 class UKFRun:
-    """Result of :func:`run_ukf`: x (n, d), P (n, d, d), innov (n, m), nis (n,)."""
+    """Result of :func:`run_ukf`.
+
+    Attributes
+    ----------
+    x : (n, d) estimates.
+    P : (n, d, d) covariances.
+    innov : (n, m) innovations.
+    nis : (n,) normalised innovation squared.
+    """
 
     x: np.ndarray
     P: np.ndarray
@@ -574,7 +699,25 @@ class UKFRun:
 
 
 def run_ukf(ukf: UKF, zs) -> UKFRun:
-    """Predict-then-update ``ukf`` over the rows of ``zs`` (all-NaN rows: predict only)."""
+    """Predict-then-update ``ukf`` over the rows of ``zs`` (all-NaN rows: predict only).
+
+    Parameters
+    ----------
+    ukf : UKF
+        The filter (changed in place).
+    zs : (n, m) array_like
+        Measurements.
+
+    Returns
+    -------
+    UKFRun
+        The estimates.
+
+    Raises
+    ------
+    TypeError
+        If ``ukf`` is not a UKF.
+    """
     if not isinstance(ukf, UKF):
         raise TypeError(f"ukf must be a fogbook.filters.UKF, got {type(ukf).__name__}")
     zs = as_array(zs, "zs", ndim=(1, 2), finite=False)
@@ -596,7 +739,25 @@ def run_ukf(ukf: UKF, zs) -> UKFRun:
 # strong tracking filter (Book §6.5.2)
 # ----------------------------------------------------------------------------
 def check_forgetting_factor(rho) -> float:
-    """Return ``rho`` as a float; raise ``ValueError`` unless 0 < rho <= 1."""
+    """``rho`` as a float, checked to lie in (0, 1].
+
+    Parameters
+    ----------
+    rho : float
+        The forgetting factor.
+
+    Returns
+    -------
+    float
+        rho.
+
+    Raises
+    ------
+    TypeError
+        If ``rho`` is not a real number.
+    ValueError
+        Unless 0 < rho <= 1.
+    """
     if isinstance(rho, bool) or not isinstance(rho, (int, float, np.floating, np.integer)):
         raise TypeError(f"rho must be a real number in (0, 1], got {type(rho).__name__}")
     rho = float(rho)
@@ -606,7 +767,25 @@ def check_forgetting_factor(rho) -> float:
 
 
 def check_weakening_factor(beta) -> float:
-    """Return ``beta`` as a float; raise ``ValueError`` unless beta >= 1 (the softening factor)."""
+    """``beta`` as a float, checked to be >= 1 (the softening factor).
+
+    Parameters
+    ----------
+    beta : float
+        The weakening factor.
+
+    Returns
+    -------
+    float
+        beta.
+
+    Raises
+    ------
+    TypeError
+        If ``beta`` is not a real number.
+    ValueError
+        Unless beta >= 1.
+    """
     if isinstance(beta, bool) or not isinstance(beta, (int, float, np.floating, np.integer)):
         raise TypeError(f"beta must be a real number >= 1, got {type(beta).__name__}")
     beta = float(beta)
@@ -631,14 +810,22 @@ def fading_factor(V, F, P, H, Q, R, beta: float = 1.0) -> float:
     Parameters
     ----------
     V : (m, m) innovation covariance estimate.
-    F : (n, n) transition matrix; P : (n, n) posterior covariance of the previous step.
-    H : (m, n) measurement matrix; Q : (n, n); R : (m, m).
+    F : (n, n) transition matrix.
+    P : (n, n) posterior covariance of the previous step.
+    H : (m, n) measurement matrix.
+    Q : (n, n) process noise.
+    R : (m, m) measurement noise.
     beta : float >= 1.
 
     Returns
     -------
     float
         lambda >= 1.
+
+    Raises
+    ------
+    ValueError
+        If ``H`` does not have the columns of ``P``.
     """
     beta = check_weakening_factor(beta)
     P = check_covariance(P, "P", definite=False)
@@ -670,6 +857,11 @@ class InnovationCovariance:
         V_1 = g_1 g_1',    V_k = (rho V_{k-1} + g_k g_k') / (1 + rho),   0 < rho <= 1
 
     (rho = 0.95 is the usual choice: older innovations are forgotten geometrically).
+
+    Parameters
+    ----------
+    rho : float
+        Forgetting factor in (0, 1].
     """
 
     def __init__(self, rho: float = 0.95):
@@ -677,7 +869,23 @@ class InnovationCovariance:
         self.V: np.ndarray | None = None
 
     def update(self, innov) -> np.ndarray:
-        """Add the innovation ``innov`` (m,) and return the new estimate V_k (m, m)."""
+        """Add the innovation ``innov`` and return the new estimate V_k.
+
+        Parameters
+        ----------
+        innov : (m,) array_like
+            The innovation g_k.
+
+        Returns
+        -------
+        numpy.ndarray
+            (m, m) V_k.
+
+        Raises
+        ------
+        ValueError
+            If ``innov`` has another size than the estimate.
+        """
         g = as_array(innov, "innov", ndim=1)
         gg = np.outer(g, g)
         if self.V is None:
@@ -701,8 +909,17 @@ def _solve_spd(S: np.ndarray, B: np.ndarray, name: str = "S") -> np.ndarray:
 
 @dataclass(frozen=True)
 class AdaptiveRun:
-    """Result of an adaptive filter run: x (n, d), P (n, d, d), innov (n, m), S (n, m, m),
-    nis (n,) and the fading factors lam (n, d) (one column for a single fading factor, repeated)."""
+    """Result of an adaptive filter run.
+
+    Attributes
+    ----------
+    x : (n, d) estimates.
+    P : (n, d, d) covariances.
+    innov : (n, m) innovations.
+    S : (n, m, m) their covariances.
+    nis : (n,) normalised innovation squared.
+    lam : (n, d) fading factors (one column for a single fading factor, repeated).
+    """
 
     x: np.ndarray
     P: np.ndarray
@@ -712,7 +929,13 @@ class AdaptiveRun:
     lam: np.ndarray
 
     def summary(self) -> str:
-        """One line: steps, mean NIS and the largest fading factor."""
+        """One line: steps, mean NIS and the largest fading factor.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"{self.x.shape[0]} steps, mean NIS {np.nanmean(self.nis):.3g}, "
                 f"max fading factor {np.max(self.lam):.3g}")
 
@@ -735,8 +958,14 @@ class StrongTrackingKF:
     Parameters
     ----------
     F, H, Q, R, x0, P0 : linear model and initial state (as :class:`LinearKF`).
-    rho : forgetting factor in (0, 1]; beta : weakening factor >= 1.
+    rho : forgetting factor in (0, 1].
+    beta : weakening factor >= 1.
     alpha : optional (n,) positive weights of the multiple fading factors.
+
+    Raises
+    ------
+    ValueError
+        For an invalid model (as :class:`LinearKF`), ``rho`` or ``beta``, or a non-positive ``alpha``.
 
     Notes
     -----
@@ -785,7 +1014,18 @@ class StrongTrackingKF:
         return np.maximum(1.0, self.alpha * c)
 
     def step(self, z) -> None:
-        """Predict and update with ``z`` (m,); an all-NaN ``z`` is a prediction-only step (lambda = 1)."""
+        """Predict and update with ``z``; an all-NaN ``z`` is a prediction-only step (lambda = 1).
+
+        Parameters
+        ----------
+        z : (m,) array_like
+            The measurement.
+
+        Raises
+        ------
+        ValueError
+            If ``z`` has the wrong size or is partly NaN.
+        """
         kf = self._kf._kf
         F, H, Q, R = kf.F, kf.H, kf.Q, kf.R
         z = as_array(z, "z", finite=False).reshape(-1)
@@ -832,7 +1072,26 @@ def _run_adaptive(filt, zs) -> AdaptiveRun:
 
 
 def run_strong_tracking(F, H, Q, R, x0, P0, zs, rho: float = 0.95, beta: float = 1.0, alpha=None) -> AdaptiveRun:
-    """Run a :class:`StrongTrackingKF` over the rows of ``zs`` (all-NaN rows: predict only)."""
+    """Run a :class:`StrongTrackingKF` over the rows of ``zs`` (all-NaN rows: predict only).
+
+    Parameters
+    ----------
+    F, H, Q, R, x0, P0 : array_like
+        Linear model and initial state (as :class:`LinearKF`).
+    zs : (n, m) array_like
+        Measurements.
+    rho : float
+        Forgetting factor in (0, 1].
+    beta : float
+        Weakening factor >= 1.
+    alpha : (d,) array_like, optional
+        Weights of the multiple fading factors.
+
+    Returns
+    -------
+    AdaptiveRun
+        The estimates and fading factors.
+    """
     return _run_adaptive(StrongTrackingKF(F, H, Q, R, x0, P0, rho=rho, beta=beta, alpha=alpha), zs)
 
 
@@ -843,7 +1102,7 @@ def cdkf_transform(fx: Callable, mean, cov, h: float = float(np.sqrt(3.0))):
     """Second-order Stirling-interpolation transform of ``y = fx(x)``, x ~ N(mean, cov) (Book §6.5.3).
 
     With S the lower Cholesky factor of cov (columns s_j), the 2n + 1 points
-    x_0 = mean, x_{+-j} = mean +- h s_j and y_0, y_{+-j} their images:
+    x_0 = mean, x_{+-j} = mean +- h s_j and y_0, y_{+-j} their images::
 
         y_bar = (h^2 - n)/h^2 y_0 + 1/(2 h^2) sum_j (y_{+j} + y_{-j})
         P_yy  = 1/(4 h^2) sum_j (y_{+j} - y_{-j})(...)'
@@ -857,12 +1116,20 @@ def cdkf_transform(fx: Callable, mean, cov, h: float = float(np.sqrt(3.0))):
     Parameters
     ----------
     fx : callable (n,) -> (m,)
-    mean : (n,); cov : (n, n) positive semi-definite.
+    mean : (n,) array_like.
+    cov : (n, n) positive semi-definite.
     h : interval length > 0.
 
     Returns
     -------
     (y_mean (m,), P_yy (m, m), P_xy (n, m))
+
+    Raises
+    ------
+    TypeError
+        If ``fx`` is not callable.
+    ValueError
+        If ``fx`` returns arrays of different shapes, or ``cov`` is not a covariance.
     """
     if not callable(fx):
         raise TypeError("fx must be callable fx(x) -> y")
@@ -907,9 +1174,17 @@ class CDKF:
 
     Parameters
     ----------
-    fx : callable x -> x_next; hx : callable x -> z (m,).
+    fx : callable x -> x_next.
+    hx : callable x -> z (m,).
     Q, R, x0, P0 : covariances and initial state.
-    h : Stirling interval (sqrt(3)); strong_tracking : bool; rho, beta : as StrongTrackingKF.
+    h : Stirling interval (sqrt(3)).
+    strong_tracking : bool, use the fading factor.
+    rho, beta : as StrongTrackingKF.
+
+    Raises
+    ------
+    TypeError
+        If ``fx`` or ``hx`` is not callable.
     """
 
     def __init__(self, fx: Callable, hx: Callable, Q, R, x0, P0, h: float = float(np.sqrt(3.0)),
@@ -947,6 +1222,23 @@ class CDKF:
         The current estimate is propagated through ``fx`` by the Stirling transform,
         P_{j+1} = lambda_j P_f + Q with the latest fading factor on the first step only
         (the filter's present view of how fast the system changes); the filter is not changed.
+
+        Parameters
+        ----------
+        steps : int
+            Steps ahead, >= 1.
+
+        Returns
+        -------
+        mean : (steps, n) numpy.ndarray
+            Predicted states.
+        cov : (steps, n, n) numpy.ndarray
+            Their covariances.
+
+        Raises
+        ------
+        ValueError
+            If ``steps`` is not an integer >= 1.
         """
         if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
             raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
@@ -960,7 +1252,18 @@ class CDKF:
         return means, covs
 
     def step(self, z) -> None:
-        """Predict through fx and update with ``z`` (all-NaN z: predict only)."""
+        """Predict through fx and update with ``z`` (all-NaN z: predict only).
+
+        Parameters
+        ----------
+        z : (m,) array_like
+            The measurement.
+
+        Raises
+        ------
+        ValueError
+            If ``z`` or fx's output has the wrong size, or ``z`` is partly NaN.
+        """
         z = as_array(z, "z", finite=False).reshape(-1)
         m = self.R.shape[0]
         if z.size != m:
@@ -994,7 +1297,25 @@ class CDKF:
 
 
 def run_cdkf(filt: CDKF, zs) -> AdaptiveRun:
-    """Run a :class:`CDKF` over the rows of ``zs``; ``lam`` holds the fading factor (1 without strong tracking)."""
+    """Run a :class:`CDKF` over the rows of ``zs``.
+
+    Parameters
+    ----------
+    filt : CDKF
+        The filter (changed in place).
+    zs : (n, m) array_like
+        Measurements (all-NaN rows: predict only).
+
+    Returns
+    -------
+    AdaptiveRun
+        The estimates; ``lam`` holds the fading factor (1 without strong tracking).
+
+    Raises
+    ------
+    TypeError
+        If ``filt`` is not a CDKF.
+    """
     if not isinstance(filt, CDKF):
         raise TypeError(f"filt must be a fogbook.filters.CDKF, got {type(filt).__name__}")
     return _run_adaptive(filt, zs)
@@ -1023,10 +1344,31 @@ def _sym_batch(P: np.ndarray) -> np.ndarray:
 
 
 def cdkf_transform_batch(fx: Callable, mean, cov, h: float = float(np.sqrt(3.0))):
-    """:func:`cdkf_transform` of R Gaussians at once: ``mean`` (R, n), ``cov`` (R, n, n); ``fx`` maps the
-    (R, 2n+1, n) sigma points to (R, 2n+1, m) (point 0 the mean, 1..n the +h s_j, n+1..2n the -h s_j).
+    """:func:`cdkf_transform` of R Gaussians at once.
 
-    Returns (y_mean (R, m), P_yy (R, m, m), P_xy (R, n, m)), each equal to :func:`cdkf_transform` of that run.
+    Parameters
+    ----------
+    fx : callable
+        Maps the (R, 2n+1, n) sigma points (point 0 the mean, 1..n the +h s_j, n+1..2n the -h s_j) to
+        (R, 2n+1, m).
+    mean : (R, n) array_like
+        The means.
+    cov : (R, n, n) array_like
+        The covariances.
+    h : float
+        Stirling interval, > 0.
+
+    Returns
+    -------
+    (y_mean (R, m), P_yy (R, m, m), P_xy (R, n, m))
+        Each equal to :func:`cdkf_transform` of that run.
+
+    Raises
+    ------
+    TypeError
+        If ``fx`` is not callable.
+    ValueError
+        If ``fx`` returns the wrong shape.
     """
     if not callable(fx):
         raise TypeError("fx must be callable fx(points) -> values")
@@ -1053,10 +1395,20 @@ def cdkf_transform_batch(fx: Callable, mean, cov, h: float = float(np.sqrt(3.0))
 
 @dataclass(frozen=True)
 class BatchRun:
-    """Result of :func:`run_cdkf_batch` for R runs of K steps: x (R, K, n); std (R, K, n); P (R, K, n, n) or
-    None; innov (R, K, m) and S (R, K, m, m) (NaN where a run had no measurement); nis (R, K) with the S the
-    filter used; nis_unfaded (R, K) with the S of lambda = 1 (the innovation test of the filter's past, which
-    the fading factor of the same step cannot hide; equal to nis without strong tracking); lam (R, K)."""
+    """Result of :func:`run_cdkf_batch` for R runs of K steps.
+
+    Attributes
+    ----------
+    x : (R, K, n) estimates.
+    std : (R, K, n) their standard deviations.
+    P : (R, K, n, n) covariances, or None.
+    innov : (R, K, m) innovations (NaN where a run had no measurement).
+    S : (R, K, m, m) their covariances.
+    nis : (R, K) NIS with the S the filter used.
+    nis_unfaded : (R, K) NIS with the S of lambda = 1 (the innovation test of the filter's past, which the fading
+        factor of the same step cannot hide; equal to nis without strong tracking).
+    lam : (R, K) fading factors.
+    """
 
     x: np.ndarray
     std: np.ndarray
@@ -1091,15 +1443,23 @@ def run_cdkf_batch(fx: Callable, hx: Callable, Q, R, x0, P0, zs, *, h: float = f
         instead be a linear measurement matrix H: (m, n), (R, m, n) or (R, K, m, n) — the Stirling transform
         of a linear map is exact, so z- = H x-, P_zz = H P- H', P_xz = P- H' are used directly (the same
         numbers up to round-off, without the sigma points of the measurement).
-    Q : (n, n), (R, n, n) or a callable ``k -> `` either (process noise of the step into epoch k).
+    Q : (n, n), (R, n, n) or a callable ``k -> Q_k`` giving either (process noise of the step into epoch k).
     R : (m, m) or (R, m, m) measurement noise.
     x0, P0 : (n,) / (R, n) and (n, n) / (R, n, n).
     zs : (R, K, m) measurements; a run whose row is all NaN at step k only predicts there.
     h, strong_tracking, rho, beta : as :class:`CDKF`.
     keep_cov : also return every posterior covariance (R, K, n, n).
 
-    Each run's result equals :func:`run_cdkf` on that run alone (tested), including the strong-tracking
-    fading factor lambda = max(1, tr(V - H~ Q H~' - beta R) / tr(H~ P_f H~')), H~ = P_xz' (P-)^-1.
+    Returns
+    -------
+    BatchRun
+        Each run's result equals :func:`run_cdkf` on that run alone (tested), including the strong-tracking
+        fading factor lambda = max(1, tr(V - H~ Q H~' - beta R) / tr(H~ P_f H~')), H~ = P_xz' (P-)^-1.
+
+    Raises
+    ------
+    ValueError
+        For arrays of the wrong shape, a covariance that is not one, or a measurement row that is partly NaN.
     """
     zs = as_array(zs, "zs", ndim=3, finite=False)
     r, K, m = zs.shape

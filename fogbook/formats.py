@@ -61,6 +61,44 @@ def table_record(names: Sequence[str], table: np.ndarray, *, fs: float | None = 
     ``scale``); ``fs_declared`` is a rate the file itself declares (a ``fs`` variable), kept for the check.
     ``tests/test_formats.py`` checks that a table read here and the same table read from CSV give the same
     record.
+
+    Parameters
+    ----------
+    names : sequence of str
+        Column names, one per column of ``table``.
+    table : array_like
+        The samples, shape (n, k), n >= 2, all finite; k = len(names).
+    fs : float, optional
+        Sampling rate (Hz), > 0; None (default) takes it from the time column.
+    kind : {"rate", "increment"}, optional
+        Whether the values are rates (default) or increments per sample (multiplied by fs into rates).
+    unit : str, optional
+        Unit of every data column ("deg/h", "rad/s", "g" ...); the record is then in SI and knows its unit.
+    units : mapping or sequence of str, optional
+        Units per column or per kind instead (``{"gyro": "deg/s", "accel": "g"}``), as in ``read_imu_csv``.
+    scale : float, optional
+        Extra factor applied to every value, > 0; default 1.
+    columns : sequence of int or str, optional
+        The columns to keep, by index or name; default every non-time column.
+    time : str, int or None, optional
+        "auto" (default: a column named t, time ... or a regularly increasing first column), a column name
+        or index, or None (no time column).
+    source : str, optional
+        What the table came from, for the error messages; default "table".
+    fs_declared : float, optional
+        A rate the file itself declares (Hz), kept on the record for :func:`~fogbook.data.check_record`.
+
+    Returns
+    -------
+    fogbook.data.CsvRecord
+        Rates in SI with each column's unit, kind and declared unit, the time stamps ``t`` (s) and ``fs``.
+
+    Raises
+    ------
+    ValueError
+        If ``table`` is not 2-D with one column per name, has fewer than 2 rows or holds NaN/inf (naming the
+        column and sample), ``fs`` or ``scale`` is not > 0, ``kind`` is not "rate" or "increment", or a
+        column, time column or unit cannot be resolved.
     """
     names = tuple(str(n) for n in names)
     table = np.asarray(table, dtype=float)
@@ -130,7 +168,28 @@ def _hdf5_variables(path: Path) -> dict[str, np.ndarray]:
 
 def mat_variables(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """The numeric variables of a MATLAB ``.mat`` file by name (structs' fields as ``struct.field``),
-    squeezed (an n x 1 vector is 1-D, a scalar 0-D). Formats v4-v7 through scipy; v7.3 (HDF5) needs h5py."""
+    squeezed (an n x 1 vector is 1-D, a scalar 0-D). Formats v4-v7 through scipy; v7.3 (HDF5) needs h5py.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.mat`` file.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Every numeric (integer or float), non-empty variable of at most 2 dimensions; text, cells, logicals
+        and empty variables are left out.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` is not a file.
+    ValueError
+        If scipy cannot read the file as a MATLAB file (v4-v7).
+    fogbook._extras.MissingExtraError
+        If the file is v7.3 (HDF5) and h5py is not installed.
+    """
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no such file: {p}")
@@ -171,17 +230,36 @@ def read_mat_imu(path: str | os.PathLike, fs: float | None = None, kind: str = "
 
     Parameters
     ----------
-    path : the .mat file (v4-v7; v7.3 needs h5py, the ``hdf5`` extra).
-    variables : the variables that hold the samples, in column order (default: every numeric variable
+    path : str or os.PathLike
+        The .mat file (v4-v7; v7.3 needs h5py, the ``hdf5`` extra).
+    variables : sequence of str, optional
+        The variables that hold the samples, in column order (default: every numeric variable
         with the most samples); a vector is one column, an (n, k) or (k, n) matrix k columns.
-    names : new names of the table's columns (for a bare matrix such as ``imu``: its columns would
+    names : sequence of str, optional
+        New names of the table's columns (for a bare matrix such as ``imu``: its columns would
         otherwise be ``imu_0`` ... ``imu_6``).
-    fs, kind, unit, units, scale, columns, time : as :func:`fogbook.data.read_imu_csv` (units per kind by
-        the columns' names: ``gyro_*``, ``acc_*``; a time column ``t``, ``time``, ``t_ms`` ...). Without
-        ``fs`` and without a time column, a scalar variable ``fs`` (or ``dt``) of the file is used.
+    fs, kind, unit, units, scale, columns, time : optional
+        As :func:`fogbook.data.read_imu_csv` (units per kind by the columns' names: ``gyro_*``, ``acc_*``; a
+        time column ``t``, ``time``, ``t_ms`` ...). Without ``fs`` and without a time column, a scalar
+        variable ``fs`` (or ``dt``) of the file is used.
 
-    Example
+    Returns
     -------
+    fogbook.data.CsvRecord
+        The samples as rates in SI with their units and kinds, the time stamps ``t`` (s) and ``fs``; the
+        file's own ``fs``/``dt`` (or the given ``fs``) is kept as ``fs_declared``.
+
+    Raises
+    ------
+    ValueError
+        If a requested variable is not in the file, the file has no numeric array, a chosen variable has no
+        axis of the record's n samples, ``names`` does not give one name per column, or the table fails the
+        checks of :func:`table_record`.
+    FileNotFoundError
+        If ``path`` is not a file.
+
+    Examples
+    --------
     >>> rec = read_mat_imu("turntable.mat", units={"gyro": "deg/s", "accel": "g"})   # doctest: +SKIP
     """
     p = Path(path)
@@ -252,7 +330,27 @@ def _reader(p: Path):
 
 
 def rosbag_imu_topics(path: str | os.PathLike) -> dict[str, int]:
-    """The ``sensor_msgs/Imu`` topics of a ROS bag and how many messages each holds."""
+    """The ``sensor_msgs/Imu`` topics of a ROS bag and how many messages each holds.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A ROS 1 ``.bag`` file, or a ROS 2 bag (its folder, or the ``.db3`` / ``.mcap`` file in it).
+
+    Returns
+    -------
+    dict of str to int
+        Topic name -> number of ``sensor_msgs/Imu`` messages on it (empty when the bag has none).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        If ``path`` is a folder that is not a ROS 2 bag.
+    fogbook._extras.MissingExtraError
+        If the ``rosbags`` package (the ``rosbag`` extra) is not installed.
+    """
     p = Path(path)
     with _reader(p) as reader:
         out: dict[str, int] = {}
@@ -268,16 +366,35 @@ def read_rosbag_imu(path: str | os.PathLike, topic: str | None = None, *, fs: fl
 
     Parameters
     ----------
-    path : a ROS 1 ``.bag`` file, or a ROS 2 bag (its folder, or the ``.db3`` / ``.mcap`` file in it).
-    topic : the IMU topic (default: the bag's only ``sensor_msgs/Imu`` topic).
-    fs : sampling rate in Hz (default: from the time stamps, as for a CSV file's time column).
-    time : "header" (the messages' header stamps, the driver's sample times), "receive" (when the bag
-        recorded each message), or "auto": the header stamps unless they are empty or do not increase.
-    columns : the columns to keep, by name or number (default all: :data:`ROS_IMU_NAMES`).
+    path : str or os.PathLike
+        A ROS 1 ``.bag`` file, or a ROS 2 bag (its folder, or the ``.db3`` / ``.mcap`` file in it).
+    topic : str, optional
+        The IMU topic (default: the bag's only ``sensor_msgs/Imu`` topic).
+    fs : float, optional
+        Sampling rate in Hz (default: from the time stamps, as for a CSV file's time column).
+    time : {"auto", "header", "receive"}, optional
+        "header" (the messages' header stamps, the driver's sample times), "receive" (when the bag
+        recorded each message), or "auto" (default): the header stamps unless they are empty or do not
+        increase.
+    columns : sequence of int or str, optional
+        The columns to keep, by name or number (default all: :data:`ROS_IMU_NAMES`).
 
-    Returns a :class:`~fogbook.data.CsvRecord`: gyro columns in rad/s, accelerometer columns in m/s^2
-    (ROS's units), ``t`` in seconds (the stamps as recorded, epoch time for a live system) and
-    ``time_name`` saying which stamps they are.
+    Returns
+    -------
+    fogbook.data.CsvRecord
+        Gyro columns in rad/s, accelerometer columns in m/s^2 (ROS's units), ``t`` in seconds (the stamps
+        as recorded, epoch time for a live system) and ``time_name`` saying which stamps they are.
+
+    Raises
+    ------
+    ValueError
+        If ``time`` is not one of the choices, the bag has no ``sensor_msgs/Imu`` topic, ``topic`` is None
+        and the bag has several, ``topic`` is not one of its IMU topics, the topic has fewer than 2
+        messages, a folder is not a ROS 2 bag, or the table fails the checks of :func:`table_record`.
+    FileNotFoundError
+        If ``path`` does not exist.
+    fogbook._extras.MissingExtraError
+        If the ``rosbags`` package (the ``rosbag`` extra) is not installed.
     """
     p = Path(path)
     check_choice(time, "time", ("auto", "header", "receive"))

@@ -98,12 +98,34 @@ class StateLayout:
         return len(self.names)
 
     def index(self, name: str) -> int:
-        """Position of the state called ``name`` (one of :attr:`names`)."""
+        """Position of the state called ``name`` (one of :attr:`names`).
+
+        Parameters
+        ----------
+        name : str
+            The state's name.
+
+        Returns
+        -------
+        int
+            Its index.
+        """
         check_choice(name, "name", self.names)
         return self.names.index(name)
 
     def indices(self, *names: str) -> list[int]:
-        """Positions of several named states, in the order given."""
+        """Positions of several named states, in the order given.
+
+        Parameters
+        ----------
+        *names : str
+            The states' names.
+
+        Returns
+        -------
+        list of int
+            Their indices.
+        """
         return [self.index(n) for n in names]
 
 
@@ -128,6 +150,11 @@ class SensorErrorModel:
         Accelerometer-error state model.
     accel_tc : float
         Correlation time (s) of the Markov accelerometer model.
+
+    Raises
+    ------
+    ValueError
+        For an unknown model name, or a Markov model without a finite positive correlation time.
     """
 
     gyro: str = "constant"
@@ -145,7 +172,13 @@ class SensorErrorModel:
                     raise ValueError(f"{name} must be finite for the Markov model")
 
     def diag(self) -> np.ndarray:
-        """(6,) diagonal of the sensor-state block of F: -1/tau for Markov states, 0 otherwise."""
+        """(6,) diagonal of the sensor-state block of F: -1/tau for Markov states, 0 otherwise.
+
+        Returns
+        -------
+        numpy.ndarray
+            The diagonal (gyro x, y, z, then accelerometer x, y, z).
+        """
         g = -1.0 / self.gyro_tc if self.gyro == "markov" else 0.0
         a = -1.0 / self.accel_tc if self.accel == "markov" else 0.0
         return np.array([g, g, g, a, a, a])
@@ -194,6 +227,13 @@ def error_dynamics(lat, h=0.0, vel_n=(0.0, 0.0, 0.0), f_n=None, C_bn=None, *, n_
     Returns
     -------
     F : ndarray (n_states, n_states)
+
+    Raises
+    ------
+    ValueError
+        If ``n_states`` is neither 9 nor 15.
+    TypeError
+        If ``sensors`` is not a SensorErrorModel.
     """
     check_choice(vertical, "vertical", _VERTICAL)
     n_states = check_int(n_states, "n_states")
@@ -247,9 +287,27 @@ def _skew(v: np.ndarray) -> np.ndarray:
 def noise_input(C_bn=None, *, n_states: int = 15, vertical: str = "free") -> np.ndarray:
     """Noise-input matrix G for w = [w_g (3), w_a (3), w_eps (3), w_nabla (3)] (15-state) or [w_g, w_a] (9).
 
-    White gyro noise drives phi through -C_bn, white accelerometer noise drives dv
-    through C_bn; w_eps and w_nabla drive the sensor-error states directly. With
-    ``vertical="fixed"`` the dv_U row is zero.
+    White gyro noise drives phi through -C_bn, white accelerometer noise drives dv through C_bn; w_eps and
+    w_nabla drive the sensor-error states directly.
+
+    Parameters
+    ----------
+    C_bn : (3, 3) array_like, optional
+        Body-to-navigation DCM; default identity.
+    n_states : {9, 15}
+        9: attitude, velocity, position; 15: plus gyro and accelerometer errors.
+    vertical : {"free", "fixed"}
+        With "fixed" the dv_U row is zero.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_states, 12) or (9, 6) G.
+
+    Raises
+    ------
+    ValueError
+        If ``n_states`` is neither 9 nor 15.
     """
     check_choice(vertical, "vertical", _VERTICAL)
     n_states = check_int(n_states, "n_states")
@@ -282,6 +340,18 @@ def noise_psd(arw: float = 0.0, vrw: float = 0.0, gyro_drive: float = 0.0, accel
         Driving-noise densities of the sensor-error states: for a random walk the
         rate random walk K (rad/s/sqrt(s)); for a Markov state of steady-state sigma s
         and time constant tau, sqrt(2 s^2/tau).
+    n_states : {9, 15}
+        Size of the model the PSD is for.
+
+    Returns
+    -------
+    numpy.ndarray
+        (12, 12) or (6, 6) diagonal Qc.
+
+    Raises
+    ------
+    ValueError
+        If ``n_states`` is neither 9 nor 15.
     """
     vals = [check_nonnegative(x, name) for x, name in
             ((arw, "arw"), (vrw, "vrw"), (gyro_drive, "gyro_drive"), (accel_drive, "accel_drive"))]
@@ -300,6 +370,16 @@ def expm_small(M) -> np.ndarray:
     is below 0.5^19/19! ~ 2e-23 relative before squaring. Used instead of scipy.linalg.expm for
     the 30x30 Van Loan matrices, where scipy's Pade solver goes through this machine's threaded
     BLAS solve and costs far more per call than these plain matrix products.
+
+    Parameters
+    ----------
+    M : (n, n) array_like
+        The matrix.
+
+    Returns
+    -------
+    numpy.ndarray
+        expm(M).
     """
     M = as_array(M, "M", ndim=2)
     norm = float(np.max(np.sum(np.abs(M), axis=0))) if M.size else 0.0
@@ -319,12 +399,28 @@ def expm_small(M) -> np.ndarray:
 def discretize(F, G, Qc, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """Discretise x' = F x + G w (E[w w'] = Qc delta) over ``dt`` by Van Loan's method.
 
+    Parameters
+    ----------
+    F : (n, n) array_like
+        The dynamics.
+    G : (n, m) array_like
+        The noise input.
+    Qc : (m, m) array_like
+        The continuous noise PSD.
+    dt : float
+        The interval (s).
+
     Returns
     -------
     Phi : ndarray (n, n)
         ``expm(F dt)``.
     Qd : ndarray (n, n)
         ``int_0^dt expm(F s) G Qc G' expm(F s)' ds`` (symmetric).
+
+    Raises
+    ------
+    ValueError
+        If F is not square or G does not have its rows.
     """
     F = as_array(F, "F", ndim=2)
     n = F.shape[0]
@@ -347,6 +443,17 @@ def discretize(F, G, Qc, dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 def propagate_covariance(Phi, Qd, P0, n_steps: int) -> np.ndarray:
     """Covariance history P_{k+1} = Phi P_k Phi' + Qd for a constant model.
+
+    Parameters
+    ----------
+    Phi : (n, n) array_like
+        The transition.
+    Qd : (n, n) array_like
+        The discrete process noise.
+    P0 : (n, n) array_like
+        The initial covariance.
+    n_steps : int
+        Steps to propagate.
 
     Returns
     -------
@@ -372,9 +479,14 @@ def propagate_covariance(Phi, Qd, P0, n_steps: int) -> np.ndarray:
 class NamedPeriods:
     """Natural periods of the free-inertial error loops (s) at one latitude.
 
-    schuler : 2 pi sqrt(R/g) with R = sqrt(R_M R_N) + h (about 84.4 min);
-    foucault : 2 pi / (W sin L) (modulates the Schuler oscillation; infinite at the equator);
-    earth : 2 pi / W (one sidereal day, about 23.93 h).
+    Attributes
+    ----------
+    schuler : float
+        2 pi sqrt(R/g) with R = sqrt(R_M R_N) + h (about 84.4 min).
+    foucault : float
+        2 pi / (W sin L) (modulates the Schuler oscillation; infinite at the equator).
+    earth : float
+        2 pi / W (one sidereal day, about 23.93 h).
     """
 
     schuler: float
@@ -388,7 +500,20 @@ class NamedPeriods:
 
 
 def named_periods(lat, h=0.0) -> NamedPeriods:
-    """Schuler, Foucault and Earth periods (s) at latitude ``lat`` (rad) and height ``h`` (m)."""
+    """Schuler, Foucault and Earth periods (s) at latitude ``lat`` and height ``h``.
+
+    Parameters
+    ----------
+    lat : float
+        Latitude (rad).
+    h : float
+        Height (m).
+
+    Returns
+    -------
+    NamedPeriods
+        The three periods (s).
+    """
     lat = float(check_enu_latitude(lat))
     h = float(as_array(h, "h", ndim=0))
     R_M, R_N = earth.radii(lat)
@@ -408,9 +533,25 @@ def named_periods(lat, h=0.0) -> NamedPeriods:
 class ImuErrorSpec:
     """Random sensor and initial errors of a navigation scenario (SI units; sigmas per axis).
 
-    gyro_bias : random-constant gyro bias sigma (rad/s); accel_bias : accelerometer bias sigma (m/s^2);
-    arw : angle random walk (rad/sqrt(s)); vrw : velocity random walk (m/s/sqrt(s));
-    att0 : initial attitude-error sigma (rad; scalar or [E, N, U]); vel0 : initial velocity-error sigma (m/s).
+    Attributes
+    ----------
+    gyro_bias : float
+        Random-constant gyro bias sigma (rad/s).
+    accel_bias : float
+        Accelerometer bias sigma (m/s^2).
+    arw : float
+        Angle random walk (rad/sqrt(s)).
+    vrw : float
+        Velocity random walk (m/s/sqrt(s)).
+    att0 : float or (3,) tuple
+        Initial attitude-error sigma (rad; scalar or [E, N, U]).
+    vel0 : float
+        Initial velocity-error sigma (m/s).
+
+    Raises
+    ------
+    ValueError
+        If a sigma is negative or not finite.
     """
 
     gyro_bias: float = 0.0
@@ -438,6 +579,29 @@ class ImuErrorSpec:
         Terms this model has no state for (bias instability, rate random walk, Markov, ramp,
         quantisation, sinusoid) raise ``ValueError``: use a :class:`SensorErrorModel` with
         :class:`fogbook.integration.IntegrationConfig` for Markov or random-walk states.
+
+        Parameters
+        ----------
+        gyro : fogbook.sim.FogSpec
+            The gyro datasheet.
+        accel : fogbook.sim.AccelSpec
+            The accelerometer datasheet.
+        att0 : float or (3,) array_like
+            Initial attitude-error sigma (rad).
+        vel0 : float
+            Initial velocity-error sigma (m/s).
+
+        Returns
+        -------
+        ImuErrorSpec
+            The model's errors.
+
+        Raises
+        ------
+        TypeError
+            If a spec lacks the SI views.
+        ValueError
+            If a spec has terms the random-constant model does not represent.
         """
         unmodelled = [name for name in ("bias_instability", "rrw", "markov_sigma", "ramp", "quant")
                       if getattr(gyro, name, 0.0) != 0.0]
@@ -461,7 +625,13 @@ class ImuErrorSpec:
         return np.broadcast_to(np.asarray(self.att0, float), (3,)).copy()
 
     def initial_covariance(self) -> np.ndarray:
-        """(15, 15) diagonal P0: attitude, velocity, position (0), gyro and accelerometer biases."""
+        """(15, 15) diagonal P0: attitude, velocity, position (0), gyro and accelerometer biases.
+
+        Returns
+        -------
+        numpy.ndarray
+            P0 in the :data:`STATE` order.
+        """
         d = np.zeros(STATE.size)
         d[STATE.phi] = self.att0_vector**2
         d[STATE.dv] = self.vel0**2
@@ -470,7 +640,13 @@ class ImuErrorSpec:
         return np.diag(d)
 
     def noise_psd(self) -> np.ndarray:
-        """(12, 12) Qc for :func:`noise_input` (white ARW and VRW; bias states random constants)."""
+        """(12, 12) Qc for :func:`noise_input` (white ARW and VRW; bias states random constants).
+
+        Returns
+        -------
+        numpy.ndarray
+            The diagonal Qc.
+        """
         return noise_psd(self.arw, self.vrw)
 
 
@@ -478,7 +654,34 @@ def static_covariance(lat, C_bn, spec: ImuErrorSpec, duration: float, step: floa
                       vertical: str = "fixed") -> tuple[np.ndarray, np.ndarray]:
     """Error covariance of a static INS predicted by the 15-state model (Book §2.5 uses this for ARW).
 
-    Returns ``(t, P)`` with t (n+1,) = 0, step, ... and P (n+1, 15, 15).
+    Parameters
+    ----------
+    lat : float
+        Latitude (rad).
+    C_bn : (3, 3) array_like
+        Body attitude.
+    spec : ImuErrorSpec
+        The sensor and initial errors.
+    duration : float
+        Time span (s).
+    step : float
+        Propagation step (s).
+    h : float
+        Height (m).
+    vertical : {"free", "fixed"}
+        Vertical channel of the model.
+
+    Returns
+    -------
+    t : (n+1,) numpy.ndarray
+        0, step, ... (s).
+    P : (n+1, 15, 15) numpy.ndarray
+        The covariances.
+
+    Raises
+    ------
+    TypeError
+        If ``spec`` is not an ImuErrorSpec.
     """
     if not isinstance(spec, ImuErrorSpec):
         raise TypeError(f"spec must be an ImuErrorSpec, got {type(spec).__name__}")

@@ -48,15 +48,36 @@ _MEASURE = ("pos", "vel", "posvel")
 class IntegrationConfig:
     """Filter tuning of :func:`loosely_coupled` (SI units).
 
-    measure : {"pos", "vel", "posvel"} GNSS quantities used.
-    arw, vrw : white gyro / accelerometer noise densities (rad/sqrt(s), m/s/sqrt(s)).
-    gyro_drive, accel_drive : driving-noise densities of the bias states (see
-        :func:`fogbook.ins_errors.noise_psd`); zero for random constants.
-    sensors : models of the bias states (random constant, Markov, random walk; Book §3.4).
-    att_sigma : (3,) initial attitude sigma [E, N, U] (rad); vel_sigma : m/s; pos_sigma : m;
-    gyro_sigma : initial gyro-bias sigma (rad/s); accel_sigma : initial accelerometer-bias sigma (m/s^2).
-    pos_noise, vel_noise : (3,) ENU measurement sigmas (m, m/s) used in R.
-    n_samples : IMU samples per INS cycle; vertical : "free" or "fixed" (see navigate).
+    Attributes
+    ----------
+    measure : {"pos", "vel", "posvel"}
+        GNSS quantities used.
+    arw, vrw : float
+        White gyro / accelerometer noise densities (rad/sqrt(s), m/s/sqrt(s)).
+    gyro_drive, accel_drive : float
+        Driving-noise densities of the bias states (see :func:`fogbook.ins_errors.noise_psd`); zero for random
+        constants.
+    sensors : fogbook.ins_errors.SensorErrorModel
+        Models of the bias states (random constant, Markov, random walk; Book §3.4).
+    att_sigma : (3,) tuple
+        Initial attitude sigma [E, N, U] (rad).
+    vel_sigma, pos_sigma : float
+        Initial velocity (m/s) and position (m) sigmas.
+    gyro_sigma, accel_sigma : float
+        Initial gyro-bias (rad/s) and accelerometer-bias (m/s^2) sigmas.
+    pos_noise, vel_noise : (3,) tuple
+        ENU measurement sigmas (m, m/s) used in R.
+    n_samples : int
+        IMU samples per INS cycle.
+    vertical : {"free", "fixed"}
+        Vertical channel (see :func:`fogbook.strapdown.navigate`).
+
+    Raises
+    ------
+    ValueError
+        If a sigma or noise density is negative.
+    TypeError
+        If ``sensors`` is not a SensorErrorModel.
     """
 
     measure: str = "pos"
@@ -93,13 +114,24 @@ class IntegrationConfig:
     def from_specs(cls, gyro, accel, **overrides) -> "IntegrationConfig":
         """Filter tuning whose sensor model comes from the simulator's datasheet specs.
 
-        ``gyro``, ``accel`` : a :class:`fogbook.sim.FogSpec` and :class:`fogbook.sim.AccelSpec` (read
-        through their SI views). ``arw`` and ``vrw`` are taken as they are; a gyro Markov term
-        (``markov_sigma``, ``markov_tc_s``) becomes a Markov bias state with driving density
-        sqrt(2 sigma^2 / tau) and, without one, a rate random walk K a random-walk state driven by
-        K; a non-zero constant bias sets the initial bias sigma (``gyro_sigma``/``accel_sigma``)
-        to its magnitude. Any field can be overridden by keyword (``measure="posvel"``,
-        ``gyro_sigma=...`` for a deliberately wider prior, ...).
+        ``arw`` and ``vrw`` are taken as they are; a gyro Markov term (``markov_sigma``, ``markov_tc_s``) becomes a
+        Markov bias state with driving density sqrt(2 sigma^2 / tau) and, without one, a rate random walk K a
+        random-walk state driven by K; a non-zero constant bias sets the initial bias sigma
+        (``gyro_sigma``/``accel_sigma``) to its magnitude.
+
+        Parameters
+        ----------
+        gyro : fogbook.sim.FogSpec
+            The gyro datasheet (read through its SI views).
+        accel : fogbook.sim.AccelSpec
+            The accelerometer datasheet.
+        **overrides
+            Any field by keyword (``measure="posvel"``, ``gyro_sigma=...`` for a deliberately wider prior, ...).
+
+        Returns
+        -------
+        IntegrationConfig
+            The tuning.
         """
         fields = {"arw": float(gyro.arw), "vrw": float(accel.vrw)}
         if getattr(gyro, "markov_sigma", 0.0) > 0:
@@ -122,12 +154,17 @@ class IntegrationConfig:
 class IntegrationResult:
     """Output of :func:`loosely_coupled`.
 
-    nav : NavResult of the integrated (corrected) solution at every INS cycle.
-    t_fix : (k,) fix epochs; x : (k, 15) error estimate at each fix (before the reset), in the
-    :data:`fogbook.ins_errors.STATE` order (``x[:, STATE.dpos]`` …);
-    std : (k, 15) posterior standard deviations (same order); innov : (k, m) innovations (NaN during outages);
-    nis : (k,) normalised innovation squared; gyro_bias, accel_bias : (k, 3) total estimated
-    biases (body frame) after each fix; valid : (k,) whether the fix was used.
+    Attributes
+    ----------
+    nav : fogbook.strapdown.NavResult
+        The integrated (corrected) solution at every INS cycle.
+    t_fix : (k,) fix epochs (s).
+    x : (k, 15) error estimate at each fix (before the reset), in the :data:`fogbook.ins_errors.STATE` order.
+    std : (k, 15) posterior standard deviations (same order).
+    innov : (k, m) innovations (NaN during outages).
+    nis : (k,) normalised innovation squared.
+    gyro_bias, accel_bias : (k, 3) total estimated biases (body frame) after each fix.
+    valid : (k,) whether the fix was used.
     """
 
     nav: NavResult
@@ -141,7 +178,18 @@ class IntegrationResult:
     valid: np.ndarray
 
     def errors(self, truth) -> NavErrors:
-        """Errors of the integrated solution against ``truth`` (a MotionTruth)."""
+        """Errors of the integrated solution against ``truth``.
+
+        Parameters
+        ----------
+        truth : fogbook.sim.MotionTruth
+            The exact motion, sampled at the IMU rate.
+
+        Returns
+        -------
+        fogbook.strapdown.NavErrors
+            Computed minus true at the nav nodes.
+        """
         return nav_errors(self.nav, truth)
 
 
@@ -205,6 +253,8 @@ def loosely_coupled(imu, gnss, att0, vel0, pos0, config: IntegrationConfig | Non
     att0, vel0, pos0 : initial INS state (quaternion or Euler [pitch, roll, yaw]; ENU m/s;
         [lat, lon, h]) — e.g. from an alignment, with errors covered by the config sigmas.
     config : IntegrationConfig
+    t0 : float
+        Time of the first IMU node (s).
     P0 : (15, 15) initial covariance in the :data:`fogbook.ins_errors.STATE` order, optional: replaces the
         config's diagonal sigmas, e.g. a self-alignment's covariance with its cross terms
         (:meth:`fogbook.alignment.SelfAlignResult.nav_covariance`, Book §5.5); the increments are then
@@ -213,6 +263,13 @@ def loosely_coupled(imu, gnss, att0, vel0, pos0, config: IntegrationConfig | Non
     Returns
     -------
     IntegrationResult
+
+    Raises
+    ------
+    TypeError
+        If ``config`` is not an IntegrationConfig, or ``imu`` / ``gnss`` lack a field.
+    ValueError
+        If ``imu.dv`` and ``imu.dtheta`` differ in shape.
     """
     cfg = IntegrationConfig() if config is None else config
     if not isinstance(cfg, IntegrationConfig):
@@ -427,6 +484,14 @@ def loosely_coupled_batch(imus, gnss, att0, vel0, pos0, configs, t0: float = 0.0
     stop tolerance of the strapdown block iteration (which here stops on the largest change over the runs).
     A fix that is valid but holds NaN components (a partial fix) is not supported: use
     :func:`loosely_coupled` for such runs.
+
+    Raises
+    ------
+    TypeError
+        If ``configs`` is neither an IntegrationConfig nor R of them.
+    ValueError
+        If the runs differ in what a batch shares (GNSS record count, measure/n_samples/vertical, dt, epochs,
+        increment shapes), or a valid fix holds NaN components.
     """
     imus, gnss = list(imus), list(gnss)
     r = len(imus)
@@ -581,26 +646,44 @@ def _rotvec_coeffs(phi: np.ndarray):
 
 
 def nonlinear_error_transition(x, Phi, dV_n, C_bn, dt: float, lat, h=0.0, *, vertical: str = "free") -> np.ndarray:
-    """One interval of the nonlinear phi-angle INS error model (Book §6.4.1, the SINS/GNSS model with large
-    attitude errors), for stacks of states.
+    """One interval of the nonlinear phi-angle INS error model, for stacks of states.
 
-    With E = C_bn,true C_bn,computed' = exp([phi x]) (fogbook's phi: C_computed = (I - [phi x]) C_true to first
-    order), a measured specific force f~ = f + nabla and rate w~ = w + eps, the exact error equations of the
-    attitude-dependent terms are
+    Book §6.4.1, the SINS/GNSS model with large attitude errors. With E = C_bn,true C_bn,computed' = exp([phi x])
+    (fogbook's phi: C_computed = (I - [phi x]) C_true to first order), a measured specific force f~ = f + nabla
+    and rate w~ = w + eps, the exact error equations of the attitude-dependent terms are::
 
         dv'  = (I - E) f_n + E C_bn nabla + ...,      phi' = - E C_bn eps + ...     (f_n = C_bn f~, the INS's)
 
     whose linear parts, f_n x phi + C_bn nabla and -C_bn eps, are those of
-    :func:`fogbook.ins_errors.error_dynamics`. The transition is the linear one plus the rest:
+    :func:`fogbook.ins_errors.error_dynamics`. The transition is the linear one plus the rest::
 
         x+ = Phi x + D(x),   D_dv = -(E - I - [phi x]) dV_n + (E - I) C_bn nabla dt,
                               D_phi = -(E - I) C_bn eps dt,   D_pos = D_dv dt / 2 (as dL, dlambda),
 
-    ``Phi`` (..., 15, 15) the interval's Van Loan transition, ``dV_n`` (..., 3) the INS's velocity increment
-    of specific force C_bn f~ dt over the interval, ``C_bn`` (..., 3, 3) its mid-interval attitude, ``lat``,
-    ``h`` (...,) its position. With ``vertical="fixed"`` the vertical velocity row of D is zero. D is of second
-    order in phi (and first in phi times the sensor errors), so for small errors x+ = Phi x; a heading error
-    of 20 deg makes |E - I - [phi x]| = 0.06. ``x`` (..., S, 15): S states per model (sigma points).
+    D is of second order in phi (and first in phi times the sensor errors), so for small errors x+ = Phi x; a
+    heading error of 20 deg makes |E - I - [phi x]| = 0.06.
+
+    Parameters
+    ----------
+    x : (..., S, 15) array_like
+        S error states per model (sigma points), :data:`fogbook.ins_errors.STATE` order.
+    Phi : (..., 15, 15) array_like
+        The interval's Van Loan transition.
+    dV_n : (..., 3) array_like
+        The INS's velocity increment of specific force C_bn f~ dt over the interval (m/s).
+    C_bn : (..., 3, 3) array_like
+        Its mid-interval attitude.
+    dt : float
+        The interval (s).
+    lat, h : (...,) array_like
+        Its position (rad, m).
+    vertical : {"free", "fixed"}
+        With "fixed" the vertical velocity row of D is zero.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., S, 15) the states at the interval's end.
     """
     check_choice(vertical, "vertical", ("free", "fixed"))
     x = np.asarray(x, dtype=float)
@@ -660,11 +743,21 @@ def _discretize_series_batch(F: np.ndarray, GQG: np.ndarray, dt: float) -> tuple
 
 @dataclass(frozen=True)
 class OpenLoopRun:
-    """Result of :func:`open_loop_batch` for R runs and K fixes: the INS error estimate (open loop: the INS is
-    not corrected), in the :data:`fogbook.ins_errors.STATE` order.
+    """Result of :func:`open_loop_batch` for R runs and K fixes: the INS error estimate, open loop.
 
-    method ("kf", "cdkf", "st-cdkf"), model ("linear" / "nonlinear"); x, std (R, K, 15); P (R, K, 15, 15) or
-    None; innov (R, K, 3) ENU m; nis, nis_unfaded, lam (R, K) (see :class:`fogbook.filters.BatchRun`).
+    The INS is not corrected; states are in the :data:`fogbook.ins_errors.STATE` order.
+
+    Attributes
+    ----------
+    method : {"kf", "cdkf", "st-cdkf"}
+        The filter.
+    model : {"linear", "nonlinear"}
+        The error model it ran on.
+    x, std : (R, K, 15) estimates and their standard deviations.
+    P : (R, K, 15, 15) covariances, or None when not kept.
+    innov : (R, K, 3) innovations, ENU m.
+    nis, nis_unfaded, lam : (R, K) normalised innovation squared, before fading, and the fading factor (see
+        :class:`fogbook.filters.BatchRun`).
     """
 
     method: str
@@ -678,8 +771,25 @@ class OpenLoopRun:
     lam: np.ndarray
 
     def nees(self, err, states=(0, 1, 2, 3, 4, 6, 7)) -> np.ndarray:
-        """(R, K) normalised estimation error squared of ``states`` (default the attitude and the horizontal
-        velocity and position errors, 7 dof) against the true INS error ``err`` (R, K, 15); needs ``P``."""
+        """(R, K) normalised estimation error squared of ``states`` against the true INS error; needs ``P``.
+
+        Parameters
+        ----------
+        err : (R, K, 15) array_like
+            The true INS error at the fixes.
+        states : sequence of int
+            State indices (default the attitude and the horizontal velocity and position errors, 7 dof).
+
+        Returns
+        -------
+        numpy.ndarray
+            (R, K) NEES.
+
+        Raises
+        ------
+        ValueError
+            If the run kept no covariances (``open_loop_batch(..., keep_cov=True)``).
+        """
         if self.P is None:
             raise ValueError("this run kept no covariances: open_loop_batch(..., keep_cov=True)")
         idx = np.asarray(states, int)
@@ -691,26 +801,51 @@ class OpenLoopRun:
 def open_loop_batch(z, pos, vel, f_n, C_bn, dt, config: IntegrationConfig, *, method: str = "kf",
                     model: str = "nonlinear", rho: float = 0.95, beta: float = 1.0, P0=None,
                     keep_cov: bool = False) -> OpenLoopRun:
-    """Estimate the error of R free-running INS solutions from GNSS position differences (Book §6.4.1,
-    the filters of §6.5.3), all runs at once: a linear Kalman filter on the linear 15-state model, or the CDKF /
+    """Estimate the error of R free-running INS solutions from GNSS position differences, all runs at once.
+
+    Book §6.4.1, the filters of §6.5.3: a linear Kalman filter on the linear 15-state model, or the CDKF /
     strong-tracking CDKF on the nonlinear model of :func:`nonlinear_error_transition` (``model="linear"`` gives
-    them the linear one: then each equals the Kalman filter, to round-off).
+    them the linear one: then each equals the Kalman filter, to round-off). The state starts at zero with
+    covariance P0. Each interval's Phi and Qd come from the third-order series of the error model
+    (``_discretize_series_batch``; Van Loan's exponential to 1e-9 over 1-s intervals). The CDKF works in
+    coordinates scaled by the prior sigmas (the states span 16 orders of magnitude in SI units).
 
     Parameters
     ----------
-    z : (R, K, 3) INS minus GNSS position at the fixes, ENU metres (a run's row NaN: no fix there).
-    pos, vel : (R, K, 3) the INS's position [lat, lon, h] and velocity at the fixes.
-    f_n : (R, K, 3) the INS's mean specific force in ENU over the interval ending at each fix (m/s^2).
-    C_bn : (R, K, 3, 3) the INS's attitude at each interval's middle.
-    dt : (K,) or scalar, the intervals (s) (the first from the filter's start).
-    config : IntegrationConfig — noise (arw, vrw, drives), sensor models, initial sigmas (``P0`` overrides,
-        (15, 15) or (R, 15, 15)), ``pos_noise`` and ``vertical``.
-    method : "kf" | "cdkf" | "st-cdkf"; rho, beta : the strong tracking's forgetting and weakening factors.
+    z : (R, K, 3) array_like
+        INS minus GNSS position at the fixes, ENU metres (a run's row NaN: no fix there).
+    pos, vel : (R, K, 3) array_like
+        The INS's position [lat, lon, h] and velocity at the fixes.
+    f_n : (R, K, 3) array_like
+        The INS's mean specific force in ENU over the interval ending at each fix (m/s^2).
+    C_bn : (R, K, 3, 3) array_like
+        The INS's attitude at each interval's middle.
+    dt : (K,) array_like or float
+        The intervals (s) (the first from the filter's start).
+    config : IntegrationConfig
+        Noise (arw, vrw, drives), sensor models, initial sigmas, ``pos_noise`` and ``vertical``.
+    method : {"kf", "cdkf", "st-cdkf"}
+        The filter.
+    model : {"linear", "nonlinear"}
+        The error model the CDKFs run on.
+    rho, beta : float
+        The strong tracking's forgetting and weakening factors.
+    P0 : (15, 15) or (R, 15, 15) array_like, optional
+        Initial covariance; overrides the config's sigmas.
+    keep_cov : bool
+        Keep every covariance (for :meth:`OpenLoopRun.nees`).
 
-    The state starts at zero with covariance P0. Each interval's Phi and Qd come from the third-order series
-    of the error model (``_discretize_series_batch``; Van Loan's exponential to 1e-9 over 1-s intervals). The
-    CDKF works in coordinates scaled by the prior sigmas (the states span 16 orders of magnitude in SI
-    units). Returns an :class:`OpenLoopRun`.
+    Returns
+    -------
+    OpenLoopRun
+        Estimates, standard deviations and innovations per run and fix.
+
+    Raises
+    ------
+    TypeError
+        If ``config`` is not an IntegrationConfig.
+    ValueError
+        If an interval is not positive or ``P0`` has a non-positive variance.
     """
     method = check_choice(method, "method", _OPEN_LOOP_METHODS)
     model = check_choice(model, "model", ("linear", "nonlinear"))

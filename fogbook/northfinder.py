@@ -13,7 +13,7 @@ alpha = 0, forward y gyro alpha = pi/2; ``n_gyros=1`` uses the forward gyro alon
 whose axis lies at the angle beta from north (counter-clockwise) reads Omega_N cos beta; body x
 points east at zero yaw, so gyro k's axis lies at beta = psi + phi_j + alpha_k - pi/2 and reads
 Omega_N sin(psi + phi_j + alpha_k) (the forward gyro Omega_N cos(psi + phi_j)). Its mean reading
-over dwell j, after levelling, is
+over dwell j, after levelling, is::
 
     m_jk = (1 + s_k) Omega_N sin(psi + phi_j + alpha_k + mu_k)          Earth rate, scale factor, misalignment
            + v_E cos(psi + phi_j + alpha_k) + v_N sin(psi + phi_j + alpha_k)  magnetic field / base motion
@@ -49,7 +49,7 @@ Error budget (§7.2). To first order delta psi = sum_jk w_jk e_jk, w = (cos psi 
 Omega_N, with L_A, L_B the rows of the least-squares pseudo-inverse (each row sums to zero over the
 positions of a gyro: the bias cancels). Deterministic terms are w.e; random terms are
 sqrt(Var(w.e)). For ARW Var = N^2 |w|^2 / dwell. For any stationary-rate noise described by its
-Allan deviation sigma_A(tau), the dwell means are differences of the angle process, and
+Allan deviation sigma_A(tau), the dwell means are differences of the angle process, and::
 
     Var(sum_a c_a theta(t_a)) = -1/2 sum_ab c_a c_b D(|t_a - t_b|)   (sum c = 0),
     D(u) = E[(theta(t+u) - theta(t))^2] = (u^2 / 2) sum_{k>=0} sigma_A^2(2^k u),
@@ -138,6 +138,25 @@ def scheme_positions(scheme: str, n_positions: int | None = None, start: float =
 
     "two": start + [0, pi]; "four": start + [0, pi/2, pi, 3 pi/2]; "multi": ``n_positions`` (>= 3,
     default 8) equally spaced, start + 2 pi j / n.
+
+    Parameters
+    ----------
+    scheme : {"two", "four", "multi"}
+        The scheme.
+    n_positions : int, optional
+        Positions of "multi" (>= 3, default 8); must match the others.
+    start : float
+        First table angle (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (P,) positions (rad).
+
+    Raises
+    ------
+    ValueError
+        If ``n_positions`` does not fit the scheme.
     """
     check_choice(scheme, "scheme", SCHEMES)
     start = float(earth.check_angles_rad(start, "start"))
@@ -153,7 +172,23 @@ def scheme_positions(scheme: str, n_positions: int | None = None, start: float =
 
 
 def axis_angles(n_gyros: int) -> np.ndarray:
-    """Sensitive-axis angles alpha_k (rad) in the table plane: (pi/2,) for one gyro (forward), (0, pi/2) for two."""
+    """Sensitive-axis angles alpha_k (rad) in the table plane: (pi/2,) for one gyro (forward), (0, pi/2) for two.
+
+    Parameters
+    ----------
+    n_gyros : int
+        1 (forward gyro) or 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The angles.
+
+    Raises
+    ------
+    ValueError
+        If ``n_gyros`` is not 1 or 2.
+    """
     n_gyros = check_int(n_gyros, "n_gyros", minimum=1)
     if n_gyros > 2:
         raise ValueError(f"n_gyros must be 1 or 2, got {n_gyros}")
@@ -161,7 +196,23 @@ def axis_angles(n_gyros: int) -> np.ndarray:
 
 
 def check_latitude(latitude) -> float:
-    """Latitude (rad) for north finding: finite, not in degrees, |L| < 89 deg (Omega cos L must not vanish)."""
+    """Latitude (rad) for north finding: finite, not in degrees, ``|L|`` < 89 deg (Omega cos L must not vanish).
+
+    Parameters
+    ----------
+    latitude : float
+        Latitude (rad).
+
+    Returns
+    -------
+    float
+        The latitude.
+
+    Raises
+    ------
+    ValueError
+        If it is not finite, looks like degrees, or is at or beyond ±89 deg.
+    """
     lat = float(earth.check_enu_latitude(latitude, "latitude"))
     if abs(lat) >= MAX_LATITUDE:
         raise ValueError(f"latitude = {math.degrees(lat):.3f} deg is at or beyond +-89 deg: the horizontal Earth "
@@ -175,7 +226,25 @@ def _earth_components(lat: float) -> tuple[float, float]:
 
 
 def check_positions(positions, n_rows: int | None = None) -> np.ndarray:
-    """Table positions (rad): 1-D, finite, at least 2, not in degrees, distinct modulo 2 pi (one per rates row)."""
+    """Table positions (rad): 1-D, finite, at least 2, not in degrees, distinct modulo 2 pi (one per rates row).
+
+    Parameters
+    ----------
+    positions : array_like
+        Table angles (rad).
+    n_rows : int, optional
+        Rows of the readings they must match.
+
+    Returns
+    -------
+    numpy.ndarray
+        The positions.
+
+    Raises
+    ------
+    ValueError
+        For fewer than 2, a count other than ``n_rows``, or repeated positions (or degrees, non-finite values).
+    """
     pos = as_array(positions, "positions", ndim=1)
     if pos.size < 2:
         raise ValueError(f"positions needs at least 2 table positions, got {pos.size}")
@@ -219,7 +288,18 @@ def _check_rank(h: np.ndarray, pos: np.ndarray, n_gyros: int) -> None:
 
 
 def wrap_angle(angle):
-    """Angle(s) wrapped to (-pi, pi] (rad)."""
+    """Angle(s) wrapped to (-pi, pi] (rad).
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angles (rad).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        The wrapped angles.
+    """
     return np.angle(np.exp(1j * np.asarray(angle, float)))
 
 
@@ -227,9 +307,25 @@ def wrap_angle(angle):
 def level_from_accel(accel, latitude) -> tuple[np.ndarray, np.ndarray]:
     """Pitch and roll (rad) from the two horizontal accelerometers (Book §7.1.1).
 
-    accel : (..., 2) mean specific force [f_x, f_y] (m/s^2). With f_x = -g cos(theta) sin(gamma),
-    f_y = g sin(theta) and g the WGS-84 normal gravity at ``latitude``:
+    With f_x = -g cos(theta) sin(gamma), f_y = g sin(theta) and g the WGS-84 normal gravity at ``latitude``:
     theta = asin(f_y / g), gamma = asin(-f_x / (g cos theta)).
+
+    Parameters
+    ----------
+    accel : (..., 2) array_like
+        Mean specific force [f_x, f_y] (m/s^2).
+    latitude : float
+        Latitude (rad).
+
+    Returns
+    -------
+    theta, gamma : numpy.ndarray
+        Pitch and roll (rad).
+
+    Raises
+    ------
+    ValueError
+        If the specific force is not horizontal (``|f|`` < g/2: a table within 30 deg of level).
     """
     lat = check_latitude(latitude)
     f = as_array(accel, "accel", shape=(2,))
@@ -245,9 +341,27 @@ def level_from_accel(accel, latitude) -> tuple[np.ndarray, np.ndarray]:
 def levelled_rates(rates, accel, latitude) -> np.ndarray:
     """Remove the tilt from the horizontal gyro readings (Book §7.1.1).
 
-    rates (P,) forward gyro or (P, 2) [x, y] (rad/s); accel (P, 2) [f_x, f_y] (m/s^2).
     h_y = (omega_y - Omega_U sin theta) / cos theta,
     h_x = (omega_x + Omega_U cos theta sin gamma - sin theta sin gamma h_y) / cos gamma.
+
+    Parameters
+    ----------
+    rates : (P,) or (P, 2) array_like
+        Forward gyro or [x, y] gyro means (rad/s).
+    accel : (P, 2) array_like
+        [f_x, f_y] means (m/s^2).
+    latitude : float
+        Latitude (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        The levelled readings, shaped like ``rates``.
+
+    Raises
+    ------
+    ValueError
+        If ``accel`` does not have one row per position.
     """
     lat = check_latitude(latitude)
     w = as_array(rates, "rates", ndim=(1, 2))
@@ -270,9 +384,18 @@ def levelled_rates(rates, accel, latitude) -> np.ndarray:
 class HeadingSolution:
     """Heading fix from the position means (Book §7.1.1).
 
-    heading : rad, (-pi, pi], the library's yaw; horizontal_rate : estimated Omega_N (rad/s);
-    biases : (K,) estimated gyro biases (rad/s); residual_rms : rms fit residual (rad/s; 0 when the
-    scheme has no redundancy); scheme : "lsq" or "two-single".
+    Attributes
+    ----------
+    heading : float
+        rad, (-pi, pi], the library's yaw.
+    horizontal_rate : float
+        Estimated Omega_N (rad/s).
+    biases : (K,) numpy.ndarray
+        Estimated gyro biases (rad/s).
+    residual_rms : float
+        RMS fit residual (rad/s; 0 when the scheme has no redundancy).
+    scheme : str
+        "lsq" or "two-single".
     """
 
     heading: float
@@ -282,6 +405,13 @@ class HeadingSolution:
     scheme: str
 
     def summary(self) -> str:
+        """One line: heading, scheme, Omega_N, biases and residual.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"heading {math.degrees(self.heading):.4f} deg ({self.scheme}); Omega_N "
                 f"{from_si(self.horizontal_rate, 'deg/h'):.4f} deg/h; biases "
                 f"{np.array2string(from_si(self.biases, 'deg/h'), precision=4)} deg/h; residual "
@@ -320,7 +450,10 @@ def fit_positions(rates, positions, latitude, *, accel=None, hint=None, noise=No
     ValueError
         Readings with no Earth-rate signal (all zero, or a fitted horizontal Earth rate below 1e-3 of
         Omega cos L), or a fitted amplitude that matches Omega cos L in another unit (deg/h, deg/s, ...):
-        the message names the unit the readings look like.
+        the message names the unit the readings look like; ``tilt_correction`` without ``accel``; no
+        ``hint`` for the one-gyro two-position scheme.
+    TypeError
+        If ``tilt_correction`` is not a bool.
 
     Warns
     -----
@@ -329,6 +462,11 @@ def fit_positions(rates, positions, latitude, *, accel=None, hint=None, noise=No
         fit residual exceeds a quarter of Omega cos L, or (with ``noise``) the residual does not fit the
         stated noise: the heading is then not to be trusted (noise, a disturbed dwell, a wrong latitude or
         a disturbing rate as large as the Earth rate).
+
+    Returns
+    -------
+    HeadingSolution
+        The heading, the horizontal Earth rate and the biases.
     """
     lat = check_latitude(latitude)
     w = _rates_matrix(rates)
@@ -420,6 +558,28 @@ def heading_from_positions(rates, positions, latitude, *, accel=None, hint=None,
 
     Two-, four- and multi-position schemes by least squares with the constant gyro bias estimated
     and cancelled; see :func:`fit_positions` for the parameters, its errors and warnings.
+
+    Parameters
+    ----------
+    rates : (P,) or (P, 2) array_like
+        Gyro means per position (rad/s).
+    positions : (P,) array_like
+        Table angles (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    accel : (P, 2) array_like, optional
+        Accelerometer means, to level the readings.
+    hint : float, optional
+        Coarse heading for the one-gyro two-position scheme.
+    noise : float, optional
+        1-sigma noise of one dwell-mean reading (rad/s).
+    tilt_correction : bool
+        Remove the table-axis tilt's index error.
+
+    Returns
+    -------
+    float
+        The heading (rad).
     """
     return fit_positions(rates, positions, latitude, accel=accel, hint=hint, noise=noise,
                          tilt_correction=tilt_correction).heading
@@ -433,6 +593,20 @@ def table_axis_tilt(accel, positions, latitude) -> np.ndarray:
     constant (the accelerometer bias and a tilt of the table top on its axis). Least squares over the
     positions (P >= 2 distinct) gives U, and theta_0 = asin(Im U / g), gamma_0 = asin(-Re U / (g cos theta_0)).
     ``accel`` (P, 2) [f_x, f_y] (m/s^2) in table axes, ``positions`` (P,) rad.
+
+    Parameters
+    ----------
+    accel : (P, 2) array_like
+        [f_x, f_y] means (m/s^2) in table axes.
+    positions : (P,) array_like
+        Table angles (rad).
+    latitude : float
+        Latitude (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        (2,) theta_0, gamma_0 (rad).
     """
     lat = check_latitude(latitude)
     pos = check_positions(positions)
@@ -449,6 +623,23 @@ def tilted_axis_positions(positions, tilt) -> np.ndarray:
     ``tilt`` = (theta_0, gamma_0), the pitch and roll (rad) of the base frame (:func:`table_axis_tilt`). With
     C_bn(phi) = C_z(Psi_0) C_x(theta_0) C_y(gamma_0) C_z(phi) the body's Euler yaw at table angle phi is
     Psi_0 + phi + eps: the levelled readings are exact horizontal readings at these angles (eps ~ tilt^2).
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    tilt : (2,) array_like
+        (theta_0, gamma_0) (rad), below 30 deg.
+
+    Returns
+    -------
+    numpy.ndarray
+        (P,) phi_j + eps_j (rad).
+
+    Raises
+    ------
+    ValueError
+        If ``tilt`` is not two angles below 30 deg.
     """
     pos = as_array(positions, "positions", ndim=1)
     t = as_array(tilt, "tilt", ndim=1, shape=(2,))
@@ -465,6 +656,27 @@ def heading_weights(positions, heading, latitude, n_gyros: int = 2) -> np.ndarra
 
     Least squares: w = (cos psi L_A - sin psi L_B) / Omega_N with L = pinv(design). One gyro in two
     positions: w = [1, -1] / (2 Omega_N cos(psi + phi_1 + alpha)).
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    heading : float
+        Heading psi (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    n_gyros : int
+        1 (forward gyro) or 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (P, K) w (rad per rad/s).
+
+    Raises
+    ------
+    ValueError
+        If the heading puts the single gyro along the meridian in the two-position scheme.
     """
     lat = check_latitude(latitude)
     alpha = axis_angles(n_gyros)
@@ -492,6 +704,18 @@ def structure_function(adev: Callable, u) -> np.ndarray:
     (2 tau^2), valid when sigma_A^2 falls at least as 1/tau at long tau (stationary rate noise: white,
     bias instability, Markov, quantisation). The series is summed over 44 octaves plus its geometric
     tail (equal to the last term when sigma_A^2 ~ 1/tau). ``adev`` maps an array of tau (s) to sigma_A.
+
+    Parameters
+    ----------
+    adev : callable
+        tau (s) array -> sigma_A.
+    u : array_like
+        Lags (s).
+
+    Returns
+    -------
+    numpy.ndarray
+        D(u) (rad^2 for a rate in rad/s).
     """
     u = np.asarray(u, float)
     out = np.zeros(u.shape)
@@ -562,34 +786,6 @@ class NorthFinderErrors:
 
     Per-gyro values are a scalar or [x, y]; a one-gyro scheme uses the forward (y) entry.
 
-    gyro_bias : rad/s (scalar or per gyro), constant; arw : N (rad/sqrt(s));
-    bias_instability_adev : callable tau -> Allan deviation (rad/s) of the gyro's stationary
-        correlated noise (bias instability, Markov, quantisation), or None;
-    rrw : K (rad/s/sqrt(s)); ramp : R (rad/s^2);
-    scale_factor : per gyro (dimensionless); misalignment : horizontal axis misalignment per gyro (rad);
-    magnetic_rate : k_B H_h, the Faraday bias of the horizontal geomagnetic field along a gyro axis
-        pointing to magnetic north (rad/s); declination : D (rad, east positive);
-    base_rate_en : (2,) horizontal angular rate of the base [east, north] (rad/s);
-    latitude_error : error of the latitude given to the estimator (rad);
-    accel_bias : (2,) [x, y] (m/s^2); accel_vrw : m/s/sqrt(s);
-    accel_bias_instability_adev : callable tau -> Allan deviation (m/s^2), or None;
-    accel_on_table : True (default) when the levelling accelerometers turn with the table: their constant
-        bias is a constant tilt error, -Omega_U b / g on each gyro, cancelled; False when they sit on the
-        base (aligned with the table axes at table angle 0): the bias is then a tilt error fixed in the
-        navigation frame, the horizontal rate v = -(Omega_U / g) b_n (b_n the bias vector in E, N), and
-        the budget's ``accel_bias`` term is its first-order error, about -tan L b_E / g;
-    index_error : rad, scalar (every position) or (P,): the table stops at phi_j + index_error_j while the
-        estimator uses phi_j (deterministic, term ``index_error``: the exact reading errors through w);
-    index_noise : rad, 1 sigma of independent random index errors, one per position (term ``index_noise``:
-        sigma sqrt(sum_j c_j^2), c_j of :func:`index_weights`);
-    table_tilt : (2,) (base_pitch, base_roll) (rad): the table axis tilted in the navigation frame as in
-        :func:`fogbook.sim.turntable`, C_nt0 = C_x(base_pitch) C_y(base_roll) (term ``table_tilt``);
-    levelled : the readings are levelled with the accelerometers (True, the default of the estimator and
-        of :func:`fogbook.studies.northfinder.simulate`); False: the raw readings, where the tilt moves part of
-        Omega_U onto the gyro axes (first order);
-    tilt_corrected : the estimator corrects the levelled tilt's second-order index error
-        (``fit_positions(..., tilt_correction=True)``): the ``table_tilt`` term is then 0.
-
     The magnetic term is the Faraday bias of the horizontal field expressed as one rate along magnetic
     north, ``magnetic_rate`` at ``declination``. A coil has an axial sensitivity (field along the gyro
     axis) and a radial one (field in the coil plane, from the fibre's twist and birefringence); in
@@ -598,6 +794,68 @@ class NorthFinderErrors:
     k_a H_h along the field direction, the radial part k_r H_h perpendicular to it, so their heading
     errors go as sin D and cos D respectively. :func:`fogbook.studies.northfinder.magnetic_rate_en`
     combines both into this one rate and declination.
+
+    Attributes
+    ----------
+    gyro_bias : float or sequence of float
+        Constant gyro bias (rad/s), scalar or per gyro.
+    arw : float
+        N (rad/sqrt(s)).
+    bias_instability_adev : callable or None
+        tau -> Allan deviation (rad/s) of the gyro's stationary correlated noise (bias instability, Markov,
+        quantisation).
+    rrw : float
+        K (rad/s/sqrt(s)).
+    ramp : float
+        R (rad/s^2).
+    scale_factor : float or sequence of float
+        Scale-factor error per gyro (dimensionless).
+    misalignment : float or sequence of float
+        Horizontal axis misalignment per gyro (rad).
+    magnetic_rate : float
+        k_B H_h, the Faraday bias of the horizontal geomagnetic field along a gyro axis pointing to magnetic
+        north (rad/s).
+    declination : float
+        D (rad, east positive).
+    base_rate_en : (2,) sequence of float
+        Horizontal angular rate of the base [east, north] (rad/s).
+    latitude_error : float
+        Error of the latitude given to the estimator (rad).
+    accel_bias : (2,) sequence of float
+        Accelerometer bias [x, y] (m/s^2).
+    accel_vrw : float
+        Accelerometer VRW (m/s/sqrt(s)).
+    accel_bias_instability_adev : callable or None
+        tau -> Allan deviation (m/s^2).
+    accel_on_table : bool
+        True (default) when the levelling accelerometers turn with the table: their constant bias is a
+        constant tilt error, -Omega_U b / g on each gyro, cancelled; False when they sit on the base (aligned
+        with the table axes at table angle 0): the bias is then a tilt error fixed in the navigation frame,
+        the horizontal rate v = -(Omega_U / g) b_n (b_n the bias vector in E, N), and the budget's
+        ``accel_bias`` term is its first-order error, about -tan L b_E / g.
+    index_error : float or sequence of float
+        rad, scalar (every position) or (P,): the table stops at phi_j + index_error_j while the estimator
+        uses phi_j (deterministic, term ``index_error``: the exact reading errors through w).
+    index_noise : float
+        rad, 1 sigma of independent random index errors, one per position (term ``index_noise``:
+        sigma sqrt(sum_j c_j^2), c_j of :func:`index_weights`).
+    table_tilt : (2,) sequence of float
+        (base_pitch, base_roll) (rad): the table axis tilted in the navigation frame as in
+        :func:`fogbook.sim.turntable`, C_nt0 = C_x(base_pitch) C_y(base_roll) (term ``table_tilt``).
+    levelled : bool
+        The readings are levelled with the accelerometers (True, the default of the estimator and of
+        :func:`fogbook.studies.northfinder.simulate`); False: the raw readings, where the tilt moves part of
+        Omega_U onto the gyro axes (first order).
+    tilt_corrected : bool
+        The estimator corrects the levelled tilt's second-order index error
+        (``fit_positions(..., tilt_correction=True)``): the ``table_tilt`` term is then 0.
+
+    Raises
+    ------
+    TypeError
+        If ``accel_on_table``, ``levelled`` or ``tilt_corrected`` is not a bool.
+    ValueError
+        If ``tilt_corrected`` without ``levelled``, or a negative ``index_noise``.
     """
 
     gyro_bias: float | Sequence[float] = 0.0
@@ -661,9 +919,28 @@ TERMS = RANDOM_TERMS + DETERMINISTIC_TERMS
 class NorthFinderBudget:
     """Heading-error budget of one scheme (Book §7.2): each term (rad) and the total.
 
-    Random terms (``RANDOM_TERMS``) are 1-sigma, the others signed first-order errors; ``total`` =
-    sqrt(sum of squares) (the rms heading error). Arrays of shape (n_dwell,) when made by
-    :func:`error_vs_dwell`. ``total_time`` = P dwell + (P - 1) gap (s).
+    Random terms (``RANDOM_TERMS``) are 1-sigma, the others signed first-order errors. Arrays of shape
+    (n_dwell,) when made by :func:`error_vs_dwell`.
+
+    Attributes
+    ----------
+    positions : (P,) table angles (rad).
+    heading : float
+        Heading (rad).
+    latitude : float
+        Latitude (rad).
+    n_gyros : int
+        1 or 2.
+    dwell : numpy.ndarray
+        Dwell per position (s).
+    gap : float
+        Time between dwells (s).
+    terms : dict of str to numpy.ndarray
+        Each term of :data:`TERMS` (rad).
+    total : numpy.ndarray
+        sqrt(sum of squares), the rms heading error (rad).
+    total_time : numpy.ndarray
+        P dwell + (P - 1) gap (s).
     """
 
     positions: np.ndarray
@@ -683,6 +960,13 @@ class NorthFinderBudget:
         raise AttributeError(name)
 
     def summary(self) -> str:
+        """The scheme, then one line per term (arcsec) and the total.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"north-finding budget: {self.positions.size} positions, {self.n_gyros} gyro(s), heading "
                  f"{math.degrees(self.heading):.2f} deg, latitude {math.degrees(self.latitude):.2f} deg"]
         for name in TERMS:
@@ -761,6 +1045,22 @@ def index_weights(positions, heading, latitude, n_gyros: int = 2) -> np.ndarray:
 
     c_j = sum_k w_jk Omega_N cos(psi + phi_j + alpha_k) (:func:`heading_weights`). The c_j sum to 1 (a common
     index offset is a heading offset); two gyros at P equally spaced positions give c_j = 1/P.
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    heading : float
+        Heading psi (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    n_gyros : int
+        1 (forward gyro) or 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        (P,) c_j.
     """
     lat = check_latitude(latitude)
     pos = check_positions(positions)
@@ -802,6 +1102,35 @@ def error_vs_dwell(positions, heading, latitude, dwells, errors: NorthFinderErro
 
     ``gap`` (s) is the time between the end of one dwell's data and the start of the next (table slew
     plus settling); it matters for the correlated terms and the ramp.
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    heading : float
+        Heading psi (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    dwells : array_like
+        Dwells per position (s), > 0.
+    errors : NorthFinderErrors
+        The error sources.
+    gap : float
+        Time between the end of one dwell's data and the start of the next (s).
+    n_gyros : int
+        1 (forward gyro) or 2.
+
+    Returns
+    -------
+    NorthFinderBudget
+        The budget, each term an array over ``dwells``.
+
+    Raises
+    ------
+    ValueError
+        If a dwell is not positive.
+    TypeError
+        If ``errors`` is not a NorthFinderErrors.
     """
     lat = check_latitude(latitude)
     pos = check_positions(positions)
@@ -826,6 +1155,28 @@ def error_budget(positions, heading, latitude, dwell: float, errors: NorthFinder
     """Closed-form north-finding error budget of one scheme at one dwell (Book §7.2); terms are scalars.
 
     See the module docstring for the formulas and :func:`error_vs_dwell` for the arguments.
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    heading : float
+        Heading psi (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    dwell : float
+        Dwell per position (s).
+    errors : NorthFinderErrors
+        The error sources.
+    gap : float
+        Time between the end of one dwell's data and the start of the next (s).
+    n_gyros : int
+        1 (forward gyro) or 2.
+
+    Returns
+    -------
+    NorthFinderBudget
+        The budget.
     """
     dwell = check_positive(dwell, "dwell")
     b = error_vs_dwell(positions, heading, latitude, [dwell], errors, gap=gap, n_gyros=n_gyros)
@@ -836,7 +1187,20 @@ def error_budget(positions, heading, latitude, dwell: float, errors: NorthFinder
 
 # ------------------------------------------------------------------------------------ dwell optimum
 def parabolic_min(x: np.ndarray, y: np.ndarray) -> float:
-    """Minimiser of y(x) on a log grid: the grid minimum refined by a parabola through its neighbours in log x."""
+    """Minimiser of y(x) on a log grid: the grid minimum refined by a parabola through its neighbours in log x.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The grid (> 0).
+    y : numpy.ndarray
+        Values on it.
+
+    Returns
+    -------
+    float
+        The minimiser.
+    """
     i = int(np.argmin(y))
     if i == 0 or i == x.size - 1:
         return float(x[i])
@@ -850,6 +1214,30 @@ def optimal_dwell(positions, heading, latitude, errors: NorthFinderErrors, *, ga
     """Dwell (s) per position that minimises the total budgeted error, and that error (rad) (Book §7.3.3).
 
     Searched on ``dwells`` (default 200 log-spaced values, 1 s .. 1e5 s) and refined by a parabola in log dwell.
+
+    Parameters
+    ----------
+    positions : (P,) array_like
+        Table angles (rad).
+    heading : float
+        Heading psi (rad).
+    latitude : float
+        Latitude (rad), ``|L|`` < 89 deg.
+    errors : NorthFinderErrors
+        The error sources.
+    gap : float
+        Time between the end of one dwell's data and the start of the next (s).
+    n_gyros : int
+        1 (forward gyro) or 2.
+    dwells : array_like, optional
+        The search grid (s).
+
+    Returns
+    -------
+    dwell : float
+        The optimum dwell (s).
+    error : float
+        Its total error (rad).
     """
     grid = np.geomspace(1.0, 1e5, 200) if dwells is None else as_array(dwells, "dwells", ndim=1, min_len=3)
     b = error_vs_dwell(positions, heading, latitude, grid, errors, gap=gap, n_gyros=n_gyros)
@@ -864,6 +1252,23 @@ def allan_optimal_dwell(taus, adev) -> float:
     exactly, so the optimum dwell is argmin sigma_A. ``taus`` (s) and ``adev`` (any unit) describe the
     curve (e.g. :func:`fogbook.allan.allan_deviation` of a static record); the grid minimum is refined by
     a parabola in log tau.
+
+    Parameters
+    ----------
+    taus : array_like
+        Cluster times (s), > 0.
+    adev : array_like
+        Allan deviation at ``taus`` (any unit).
+
+    Returns
+    -------
+    float
+        The best dwell (s).
+
+    Raises
+    ------
+    ValueError
+        If a tau is not positive.
     """
     t = as_array(taus, "taus", ndim=1, min_len=3)
     a = as_array(adev, "adev", ndim=1, shape=(t.size,))
@@ -879,6 +1284,25 @@ def ar2_autocov(ar, q: float, nlags: int) -> np.ndarray:
     Yule-Walker in closed form (Box & Jenkins eq. 3.2.27): gamma_0 = q (1 - a2) / ((1 + a2)((1 - a2)^2 - a1^2)),
     gamma_1 = a1 gamma_0 / (1 - a2), gamma_k = a1 gamma_k-1 + a2 gamma_k-2; exact and O(nlags) however close
     the roots are to the unit circle.
+
+    Parameters
+    ----------
+    ar : (2,) array_like
+        [a1, a2].
+    q : float
+        Var w.
+    nlags : int
+        Largest lag.
+
+    Returns
+    -------
+    numpy.ndarray
+        (nlags + 1,) gamma_0..gamma_nlags.
+
+    Raises
+    ------
+    ValueError
+        If the AR(2) is not stationary.
     """
     a = as_array(ar, "ar", ndim=1, shape=(2,))
     q = check_positive(q, "q")
@@ -901,6 +1325,20 @@ def online_ar2_model(x, lam: float = 1.0, white_fraction: float = 1e-6) -> ArNoi
     AR(2) coefficients and the one-step prediction-error variance q. The filter of §7.4.2 treats the
     record as constant + AR(2) noise; a white part of ``white_fraction`` Var(x) keeps its measurement
     covariance positive definite (the pure AR(2) model is its limit).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The static record.
+    lam : float
+        Forgetting factor.
+    white_fraction : float
+        White part, as a fraction of Var(x).
+
+    Returns
+    -------
+    fogbook.denoise.ArNoiseModel
+        The AR(2)-plus-noise model.
     """
     z = as_array(x, "x", ndim=1, min_len=50)
     check_positive(white_fraction, "white_fraction")
@@ -924,8 +1362,20 @@ def sensor_model_12(models, prior_var: float = 1e6):
     """12-state model of the north finder's four sensors (Book §7.4.2), blocks [c_i, s_i,t, s_i,t-1].
 
     Each sensor i: c_i constant (F = 1, no process noise), s_i AR(2) with driving variance q_i,
-    z_i = c_i + s_i + v_i with Var(v_i) = r_i. Returns (F, H, Q, R, P0 blocks) with P0 holding
-    ``prior_var`` times the sensor's output variance for c_i and the stationary AR(2) covariance for s_i.
+    z_i = c_i + s_i + v_i with Var(v_i) = r_i.
+
+    Parameters
+    ----------
+    models : sequence of fogbook.denoise.ArNoiseModel
+        One AR(2)-plus-noise model per sensor.
+    prior_var : float
+        Prior variance of each constant, in units of the sensor's output variance.
+
+    Returns
+    -------
+    F, H, Q, R, P0 : numpy.ndarray
+        Block-diagonal model; P0 holds ``prior_var`` times the sensor's output variance for c_i and the
+        stationary AR(2) covariance for s_i.
     """
     models = _check_models(models)
     prior_var = check_positive(prior_var, "prior_var")
@@ -944,8 +1394,28 @@ def sensor_model_12(models, prior_var: float = 1e6):
 def kalman_12_reference(z, models, prior_mean=None, prior_var: float = 1e6) -> np.ndarray:
     """Plain 12-state Kalman filter over one dwell (Book §7.4.2), through :func:`fogbook.filters.run_linear`.
 
-    z : (n, S) samples of the S sensors (rad/s or m/s^2); returns the estimate of each c_i at the last
-    sample. ``prior_mean`` (S,) defaults to the first sample. The reference for :func:`kalman_means`.
+    The reference for :func:`kalman_means`.
+
+    Parameters
+    ----------
+    z : (n, S) array_like
+        Samples of the S sensors (rad/s or m/s^2).
+    models : sequence of fogbook.denoise.ArNoiseModel
+        One AR(2)-plus-noise model per sensor.
+    prior_mean : (S,) array_like, optional
+        Prior of the constants; default the first sample.
+    prior_var : float
+        Prior variance of each constant, in units of the sensor's output variance.
+
+    Returns
+    -------
+    numpy.ndarray
+        (S,) estimate of each c_i at the last sample.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` does not have one column per model.
     """
     models = _check_models(models)
     zz = as_array(z, "z", ndim=2, min_len=3)
@@ -965,6 +1435,27 @@ def gls_weights(model: ArNoiseModel, n: int, prior_var: float = 1e6) -> tuple[np
     The filter with a N(m0, p0) prior on c and stationary AR(2)-plus-white noise is the Bayesian
     generalised least squares c_hat = (1' S^-1 z + m0 / p0) / (1' S^-1 1 + 1 / p0), S the Toeplitz noise
     covariance (solved by Levinson recursion, scipy ``solve_toeplitz``), p0 = prior_var (Var s + r).
+
+    Parameters
+    ----------
+    model : fogbook.denoise.ArNoiseModel
+        The sensor's AR(2)-plus-noise model.
+    n : int
+        Samples in the dwell.
+    prior_var : float
+        Prior variance of each constant, in units of the sensor's output variance.
+
+    Returns
+    -------
+    g : (n,) numpy.ndarray
+        Weights of the samples.
+    g0 : float
+        Weight of the prior mean.
+
+    Raises
+    ------
+    TypeError
+        If ``model`` is not an ArNoiseModel.
     """
     if not isinstance(model, ArNoiseModel):
         raise TypeError("model must be a fogbook.denoise.ArNoiseModel")
@@ -981,8 +1472,27 @@ def gls_weights(model: ArNoiseModel, n: int, prior_var: float = 1e6) -> tuple[np
 def kalman_means(z, models, prior_var: float = 1e6) -> np.ndarray:
     """Fast 12-state filter estimate of each sensor's constant at the end of a dwell (Book §7.4.2).
 
-    z : (..., n, S); equal to :func:`kalman_12_reference` (prior mean = first sample) by the GLS
-    identity of :func:`gls_weights`; vectorised over leading axes (Monte Carlo runs, positions).
+    Equal to :func:`kalman_12_reference` (prior mean = first sample) by the GLS identity of :func:`gls_weights`;
+    vectorised over leading axes (Monte Carlo runs, positions).
+
+    Parameters
+    ----------
+    z : (..., n, S) array_like
+        Samples of the S sensors.
+    models : sequence of fogbook.denoise.ArNoiseModel
+        One AR(2)-plus-noise model per sensor.
+    prior_var : float
+        Prior variance of each constant, in units of the sensor's output variance.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., S) estimates.
+
+    Raises
+    ------
+    ValueError
+        If ``z`` does not have one column per model.
     """
     models = _check_models(models)
     zz = as_array(z, "z", ndim=(2, 3, 4))

@@ -95,6 +95,23 @@ class Finding:
     None for the whole record); ``start``, ``stop`` the sample range [start, stop) it covers;
     ``severity`` "note", "warning" or "error"; ``message`` what was found; ``effect`` what it does to
     the Allan curve; ``action`` what the noise report does about it.
+
+    Attributes
+    ----------
+    kind : str
+        What was found, one of the kinds above.
+    channel : str or None
+        The channel's name, several comma-separated for a triad, None for the whole record.
+    start, stop : int
+        The sample range [start, stop) the finding covers.
+    severity : str
+        "note", "warning" or "error".
+    message : str
+        What was found, in words with the values.
+    effect : str
+        What it does to the Allan curve ("" when nothing to say).
+    action : str
+        What the noise report does about it ("" when nothing).
     """
 
     kind: str
@@ -107,11 +124,28 @@ class Finding:
     action: str = ""
 
     def concerns(self, channel: str) -> bool:
-        """True when this finding is about ``channel`` (or the whole record)."""
+        """True when this finding is about ``channel`` (or the whole record).
+
+        Parameters
+        ----------
+        channel : str
+            A channel name as in :attr:`channels` ("gyro x", a CSV column name ...).
+
+        Returns
+        -------
+        bool
+            Whether ``channel`` is one of this finding's channels, or the finding is about the whole record.
+        """
         return self.channel is None or channel in self.channel.split(",")
 
     def line(self) -> str:
-        """One line: severity, kind, channel, sample range, message, effect and action."""
+        """One line: severity, kind, channel, sample range, message, effect and action.
+
+        Returns
+        -------
+        str
+            ``[severity] kind (channel, samples start-stop): message -- effect -- report: action``.
+        """
         where = "record" if self.channel is None else self.channel
         text = f"[{self.severity}] {self.kind} ({where}, samples {self.start}-{self.stop}): {self.message}"
         if self.effect:
@@ -121,6 +155,13 @@ class Finding:
         return text
 
     def to_dict(self) -> dict:
+        """The finding as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            The eight fields by name, ``start`` and ``stop`` as Python ints.
+        """
         return {"kind": self.kind, "channel": self.channel, "start": int(self.start), "stop": int(self.stop),
                 "severity": self.severity, "message": self.message, "effect": self.effect, "action": self.action}
 
@@ -129,7 +170,19 @@ class Finding:
 class Channel:
     """A channel to check: its ``name``, ``kind`` ("gyro", "accel", "other"), the SI ``unit`` of its
     values ("rad/s", "m/s^2" or None) and the unit it was ``declared`` in ("deg/s", "g" ...; None when
-    the values were given in SI or without a unit)."""
+    the values were given in SI or without a unit).
+
+    Attributes
+    ----------
+    name : str
+        The channel's name ("gyro x", a CSV column name ...).
+    kind : str
+        "gyro", "accel" or "other"; default "other".
+    unit : str or None
+        SI unit of the values ("rad/s", "m/s^2") or None (unknown).
+    declared : str or None
+        Unit the values were declared in ("deg/s", "g" ...) or None (SI or no unit).
+    """
 
     name: str
     kind: str = "other"
@@ -146,6 +199,27 @@ class RecordCheck:
     samples; ``breaks`` the sample indices where a new stretch begins for every channel (gaps, time
     that goes back); :meth:`valid` and :meth:`breaks_for` give one channel's usable samples and its
     breaks (with its own steps); :meth:`for_channel` its findings.
+
+    Attributes
+    ----------
+    findings : tuple of Finding
+        Everything found, record-wide findings first, then by severity and start sample.
+    n : int
+        Number of samples of the record.
+    fs : float
+        Sampling rate to analyse at (Hz).
+    fs_declared : float or None
+        The declared sampling rate (Hz), None when the record declared none.
+    channels : tuple of str
+        The names of the checked channels.
+    breaks : tuple of int
+        Sample indices where a new stretch begins for every channel; default none.
+    excluded : mapping of str to (numpy.ndarray, numpy.ndarray)
+        Per channel, the starts and stops of the sample ranges to leave out; default empty.
+    channel_breaks : mapping of str to tuple of int
+        Per channel, its own breaks (at its steps); default empty.
+    skip : tuple of str
+        Channels not to analyse at all (dead channels); default none.
     """
 
     findings: tuple[Finding, ...]
@@ -173,15 +247,49 @@ class RecordCheck:
         return tuple(f for f in self.findings if f.severity != "note")
 
     def of_kind(self, kind: str) -> tuple[Finding, ...]:
-        """The findings of one ``kind`` ("knock", "gap" ...)."""
+        """The findings of one ``kind`` ("knock", "gap" ...).
+
+        Parameters
+        ----------
+        kind : str
+            A :class:`Finding` kind.
+
+        Returns
+        -------
+        tuple of Finding
+            The findings of that kind, in order (empty when none or the kind is unknown).
+        """
         return tuple(f for f in self.findings if f.kind == kind)
 
     def for_channel(self, channel: str) -> tuple[Finding, ...]:
-        """The findings about ``channel`` and about the whole record."""
+        """The findings about ``channel`` and about the whole record.
+
+        Parameters
+        ----------
+        channel : str
+            A channel name as in :attr:`channels` ("gyro x", a CSV column name ...).
+
+        Returns
+        -------
+        tuple of Finding
+            The findings that :meth:`Finding.concerns` the channel, in order.
+        """
         return tuple(f for f in self.findings if f.concerns(channel))
 
     def valid(self, channel: str) -> np.ndarray | None:
-        """(n,) bool: the samples of ``channel`` to use; None when every sample is."""
+        """(n,) bool: the samples of ``channel`` to use; None when every sample is.
+
+        Parameters
+        ----------
+        channel : str
+            A channel name as in :attr:`channels` ("gyro x", a CSV column name ...).
+
+        Returns
+        -------
+        numpy.ndarray or None
+            Bool mask of shape (n,), False on the samples left out; None when nothing is left out (also for an
+            unknown channel).
+        """
         starts, stops = self.excluded.get(channel, (np.empty(0, np.int64), np.empty(0, np.int64)))
         if not len(starts):
             return None
@@ -191,16 +299,45 @@ class RecordCheck:
         return np.cumsum(mark[:-1]) == 0
 
     def breaks_for(self, channel: str) -> tuple[int, ...]:
-        """Sample indices where a new stretch of ``channel`` begins (the record's and the channel's own)."""
+        """Sample indices where a new stretch of ``channel`` begins (the record's and the channel's own).
+
+        Parameters
+        ----------
+        channel : str
+            A channel name as in :attr:`channels` ("gyro x", a CSV column name ...).
+
+        Returns
+        -------
+        tuple of int
+            The sorted union of :attr:`breaks` and the channel's own breaks.
+        """
         return tuple(sorted(set(self.breaks) | set(self.channel_breaks.get(channel, ()))))
 
     def n_excluded(self, channel: str) -> int:
-        """Number of samples of ``channel`` left out."""
+        """Number of samples of ``channel`` left out.
+
+        Parameters
+        ----------
+        channel : str
+            A channel name as in :attr:`channels` ("gyro x", a CSV column name ...).
+
+        Returns
+        -------
+        int
+            n minus the number of valid samples (0 when none is left out).
+        """
         v = self.valid(channel)
         return 0 if v is None else int(self.n - np.count_nonzero(v))
 
     def summary(self) -> str:
-        """The findings, one per line (or that there are none)."""
+        """The findings, one per line (or that there are none).
+
+        Returns
+        -------
+        str
+            A head line (samples, fs, declared fs when it differs, channels) and one indented
+            :meth:`Finding.line` per finding, or "nothing found".
+        """
         head = (f"record check: {self.n} samples at {self.fs:g} Hz"
                 + (f" (declared {self.fs_declared:g} Hz)" if self.fs_declared and
                    abs(self.fs_declared / self.fs - 1) > _FS_TOLERANCE else "")
@@ -210,6 +347,14 @@ class RecordCheck:
         return head + f"{len(self.findings)} finding(s)\n" + "\n".join("  " + f.line() for f in self.findings)
 
     def to_dict(self) -> dict:
+        """The check as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``n_samples``, ``fs_hz``, ``fs_declared_hz``, ``channels``, ``breaks`` and ``findings`` (each
+            :meth:`Finding.to_dict`); the per-channel exclusions are not included.
+        """
         return {"n_samples": self.n, "fs_hz": self.fs, "fs_declared_hz": self.fs_declared,
                 "channels": list(self.channels), "breaks": [int(b) for b in self.breaks],
                 "findings": [f.to_dict() for f in self.findings]}
@@ -218,7 +363,29 @@ class RecordCheck:
 # ----------------------------------------------------------------------------- helpers
 def stretches(n: int, valid=None, breaks: Sequence[int] = ()) -> list[tuple[int, int]]:
     """The stretches [start, stop) of a record of ``n`` samples between ``breaks``, each trimmed to its
-    first and last valid sample (``valid`` None: all valid); stretches of fewer than 3 samples are dropped."""
+    first and last valid sample (``valid`` None: all valid); stretches of fewer than 3 samples are dropped.
+
+    Parameters
+    ----------
+    n : int
+        Number of samples, >= 1.
+    valid : array_like of bool, optional
+        Shape (n,), True on the samples to use; None (default) means all.
+    breaks : sequence of int, optional
+        Sample indices where a new stretch begins; indices outside 1 .. n-1 are ignored. Default none.
+
+    Returns
+    -------
+    list of (int, int)
+        The [start, stop) ranges, in order, each at least 3 samples long.
+
+    Raises
+    ------
+    ValueError
+        If ``valid`` does not have shape (n,), or ``n`` < 1.
+    TypeError
+        If ``n`` is not an integer.
+    """
     n = check_int(n, "n", minimum=1)
     v = None if valid is None else np.asarray(valid, dtype=bool)
     if v is not None and v.shape != (n,):
@@ -826,7 +993,37 @@ def check_columns(channels: Sequence[Channel], column: Callable[[int], np.ndarra
     """:func:`check_record` on channels read one at a time: ``column(i)`` returns channel i's (n,) values
     in its SI unit (``channels[i].unit``); ``t`` the (n,) time stamps (s, or ms/us/ns, recognised against
     ``fs``) or None; ``fs`` the declared sampling rate (None: from ``t``). Memory: one column and a few
-    arrays of its length at a time."""
+    arrays of its length at a time.
+
+    Parameters
+    ----------
+    channels : sequence of Channel
+        The channels, in column order.
+    column : callable
+        ``column(i)`` returns channel i's values in its SI unit, shape (n,).
+    n : int
+        Number of samples, >= 3.
+    fs : float or None
+        Declared sampling rate (Hz), > 0; None takes it from ``t``.
+    t : array_like, optional
+        Time stamps, shape (n,) (one per sample) or (n + 1,) (interval ends), in s, ms, us or ns; default None.
+    ranges : mapping of str to float or (float, float), optional
+        Output range per channel name or kind, in the declared unit: a number (symmetric) or (low, high);
+        samples at it are saturation. Default none.
+
+    Returns
+    -------
+    RecordCheck
+        The findings, the sampling rate to use, and per channel the samples to leave out and the breaks.
+
+    Raises
+    ------
+    TypeError
+        If a channel is not a :class:`Channel`, or ``n`` is not an integer.
+    ValueError
+        If a channel's kind is not "gyro", "accel" or "other", ``n`` < 3, ``fs`` is not > 0, ``t`` has neither n
+        nor n + 1 values, both ``fs`` and ``t`` are None, or a column does not have shape (n,).
+    """
     n = check_int(n, "n", minimum=3)
     channels = tuple(channels)
     for c in channels:
@@ -882,6 +1079,29 @@ def record_channels(record) -> tuple[list[Channel], list[Callable[[], np.ndarray
     (rad/s) and "accel x/y/z" (m/s^2); rate records (``fogbook.data.CsvRecord``) their columns with their
     kinds and units (a time column is not a channel). Raises ``TypeError`` for anything else and
     ``ValueError`` for a rate record without a unit.
+
+    Parameters
+    ----------
+    record : object
+        An IMU record (attributes ``dtheta``, ``dv``, ``dt``) or a rate record (``rates``, ``fs``, a unit).
+
+    Returns
+    -------
+    channels : list of Channel
+        The channels to check.
+    getters : list of callable
+        One per channel: called without arguments, returns its (n,) values in SI.
+    fs : float
+        The record's sampling rate (Hz).
+    t : numpy.ndarray or None
+        The record's time stamps, or None.
+
+    Raises
+    ------
+    TypeError
+        If ``record`` is neither an IMU record nor a rate record.
+    ValueError
+        If a rate record carries no unit for a non-time column.
     """
     t = getattr(record, "t", None)
     if all(hasattr(record, a) for a in ("dtheta", "dv", "dt")):
@@ -918,7 +1138,22 @@ def record_channels(record) -> tuple[list[Channel], list[Callable[[], np.ndarray
 
 def declared_fs(record, fs: float, t) -> float | None:
     """The sampling rate a record was declared at: its ``fs_declared`` when set, else its ``fs`` -- unless
-    it has time stamps and no declared rate (``read_imu_csv(..., fs=None)``: fs came from them)."""
+    it has time stamps and no declared rate (``read_imu_csv(..., fs=None)``: fs came from them).
+
+    Parameters
+    ----------
+    record : object
+        The record; its attribute ``fs_declared`` is read when it has one.
+    fs : float
+        The record's sampling rate (Hz).
+    t : numpy.ndarray or None
+        The record's time stamps, or None.
+
+    Returns
+    -------
+    float or None
+        The declared rate (Hz), or None when the rate came from the time stamps.
+    """
     dec = getattr(record, "fs_declared", None)
     if dec is not None:
         return float(dec)
@@ -939,22 +1174,37 @@ def check_record(record, *, fs: float | None = None, ranges: Mapping[str, object
 
     Parameters
     ----------
-    record : an IMU record (``read_psins_imu``, ``sim.Imu(...).measure``), a rate record
-        (``read_imu_csv``, with its time column, kinds and units), or a mapping of channel name to (n,)
-        values -- then ``fs`` and ``units`` (name -> declared unit, e.g. ``{"gx": "deg/s", "ax": "g"}``,
-        values in that unit) are needed, and a key "t" is the time column.
-    fs : sampling rate (Hz) to check the time stamps against; default the record's.
-    ranges : output range per channel name or kind ("gyro", "accel"), in the declared unit: a number
+    record : object or mapping
+        An IMU record (``read_psins_imu``, ``sim.Imu(...).measure``), a rate record (``read_imu_csv``, with
+        its time column, kinds and units), or a mapping of channel name to (n,) values -- then ``fs`` and
+        ``units`` are needed, and a key "t" is the time column.
+    fs : float, optional
+        Sampling rate (Hz) to check the time stamps against; default the record's.
+    ranges : mapping, optional
+        Output range per channel name or kind ("gyro", "accel"), in the declared unit: a number
         (symmetric) or (low, high); samples at it are saturation.
+    units : mapping of str to str, optional
+        For a mapping record only: channel name -> declared unit of its values, a gyro or accelerometer
+        unit (e.g. ``{"gx": "deg/s", "ax": "g"}``); every channel needs one.
 
     Returns
     -------
-    RecordCheck : iterable over the :class:`Finding` s (empty for a clean record), with the sampling
-        rate to use and, per channel, the samples to leave out and the breaks (:meth:`RecordCheck.valid`,
+    RecordCheck
+        Iterable over the :class:`Finding` s (empty for a clean record), with the sampling rate to use and,
+        per channel, the samples to leave out and the breaks (:meth:`RecordCheck.valid`,
         :meth:`RecordCheck.breaks_for`).
 
-    Example
-    -------
+    Raises
+    ------
+    ValueError
+        If the record has no gyro or accelerometer channel; for a mapping, if it has no channel besides "t",
+        a channel has no unit in ``units`` or its unit is not a gyro or accelerometer unit; or a check of
+        :func:`check_columns` fails (fs not > 0, wrong lengths, no fs and no time stamps).
+    TypeError
+        If ``record`` is not a record or a mapping.
+
+    Examples
+    --------
     >>> check = check_record(read_imu_csv("bench.csv", fs=100, units={"gyro": "deg/s", "accel": "g"}))
     >>> for f in check: print(f.line())           # doctest: +SKIP
     """

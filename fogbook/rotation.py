@@ -174,6 +174,28 @@ def check_rotation_matrix(C, name: str = "C", tol: float = DCM_ORTHO_TOL) -> np.
     """Check that ``C`` holds proper rotation matrices (``C^T C = I`` within ``tol``, det > 0).
 
     Returns ``C`` as a float array of shape (..., 3, 3); raises ``ValueError`` naming ``name``.
+
+    Parameters
+    ----------
+    C : array_like
+        Matrices, shape (..., 3, 3).
+    name : str, optional
+        Argument name used in the error message; default ``"C"``.
+    tol : float, optional
+        Largest allowed max|C^T C - I|, > 0; default ``DCM_ORTHO_TOL`` (1e-6).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``C`` as floats, shape (..., 3, 3), unchanged (not re-orthonormalised).
+
+    Raises
+    ------
+    ValueError
+        If ``C`` has the wrong shape or holds NaN/inf, max|C^T C - I| > ``tol``, a determinant is <= 0 (a
+        reflection), or ``tol`` is not > 0.
+    TypeError
+        If ``C`` or ``tol`` is not real numeric.
     """
     tol = check_positive(tol, "tol")
     C = _matrices(C, name)
@@ -253,6 +275,25 @@ def quat_multiply(p, q) -> np.ndarray:
     """Hamilton product ``p ⊗ q`` (Book §4.2): ``[p0 q0 - pv.qv, p0 qv + q0 pv + pv x qv]``.
 
     Broadcasts over leading axes; the inputs need not be unit quaternions.
+
+    Parameters
+    ----------
+    p : array_like
+        Left factor, scalar-first quaternions, shape (..., 4).
+    q : array_like
+        Right factor (applied first), shape (..., 4), broadcast against ``p``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``p ⊗ q``, shape broadcast(p, q).
+
+    Raises
+    ------
+    ValueError
+        If an input does not have a last axis of 4, holds NaN/inf, or their leading axes do not broadcast.
+    TypeError
+        If an input is not real numeric array-like.
     """
     p = _quats(p, "p")
     q = _quats(q, "q")
@@ -271,13 +312,49 @@ def quat_multiply(p, q) -> np.ndarray:
 
 
 def quat_conjugate(q) -> np.ndarray:
-    """Conjugate ``q* = [q0, -q1, -q2, -q3]`` (the inverse of a unit quaternion)."""
+    """Conjugate ``q* = [q0, -q1, -q2, -q3]`` (the inverse of a unit quaternion).
+
+    Parameters
+    ----------
+    q : array_like
+        Scalar-first quaternions, shape (..., 4), any norm.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``q*``, same shape as ``q``.
+
+    Raises
+    ------
+    ValueError
+        If ``q`` does not have a last axis of length 4 or holds NaN/inf.
+    TypeError
+        If ``q`` is not real numeric array-like.
+    """
     q = _quats(q, "q")
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
 
 def quat_normalize(q) -> np.ndarray:
-    """Return ``q / |q|``; raises ``ValueError`` for a zero quaternion."""
+    """Return ``q / |q|``; raises ``ValueError`` for a zero quaternion.
+
+    Parameters
+    ----------
+    q : array_like
+        Scalar-first quaternions, shape (..., 4), each non-zero.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit quaternions ``q / |q|``, same shape as ``q``.
+
+    Raises
+    ------
+    ValueError
+        If a quaternion is zero, ``q`` does not have a last axis of 4, or holds NaN/inf.
+    TypeError
+        If ``q`` is not real numeric array-like.
+    """
     q = _quats(q, "q")
     norm = np.linalg.norm(q, axis=-1, keepdims=True)
     if np.any(norm == 0):
@@ -294,8 +371,22 @@ def quat_rotate(q, v) -> np.ndarray:
     Parameters
     ----------
     q : array_like, shape (..., 4)
+        Unit quaternions (scalar first), e.g. ``q_bn``.
     v : array_like, shape (..., 3)
         Broadcast against ``q`` over the leading axes.
+
+    Returns
+    -------
+    numpy.ndarray
+        The rotated vectors ``v'``, shape (broadcast of the leading axes) + (3,).
+
+    Raises
+    ------
+    ValueError
+        If ``q`` is not a unit quaternion within ``QUAT_UNIT_TOL``, an input has the wrong last axis or holds
+        NaN/inf, or the leading axes do not broadcast.
+    TypeError
+        If an input is not real numeric array-like.
     """
     q = check_unit_quaternion(q, "q")
     v = _vectors(v, "v")
@@ -311,6 +402,23 @@ def quat_from_rotvec(phi) -> np.ndarray:
 
     Exact for any length: ``|phi| > pi`` gives ``q0 < 0`` (the same rotation as
     ``phi - 2 pi phi/|phi|``); ``phi = 0`` gives ``[1, 0, 0, 0]``.
+
+    Parameters
+    ----------
+    phi : array_like
+        Rotation vectors (rad), shape (..., 3), any length.
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit quaternions, shape (..., 4).
+
+    Raises
+    ------
+    ValueError
+        If ``phi`` does not have a last axis of length 3 or holds NaN/inf.
+    TypeError
+        If ``phi`` is not real numeric array-like.
     """
     phi = _vectors(phi, "phi")
     angle_sq = np.sum(phi * phi, axis=-1)
@@ -327,6 +435,23 @@ def rotvec_from_quat(q) -> np.ndarray:
     sign of the returned axis follows ``qv``.
 
     Raises ``ValueError`` if ``q`` is not a unit quaternion within ``QUAT_UNIT_TOL``.
+
+    Parameters
+    ----------
+    q : array_like
+        Unit quaternions, shape (..., 4).
+
+    Returns
+    -------
+    numpy.ndarray
+        Rotation vectors phi (rad), |phi| <= pi, shape (..., 3).
+
+    Raises
+    ------
+    ValueError
+        If ``q`` does not have shape (..., 4), holds NaN/inf, or has ``| |q| - 1 |`` > ``QUAT_UNIT_TOL``.
+    TypeError
+        If ``q`` is not real numeric array-like.
     """
     q = check_unit_quaternion(q, "q")
     q = np.where(q[..., :1] < 0, -q, q)
@@ -361,6 +486,23 @@ def dcm_from_quat(q) -> np.ndarray:
     """DCM of a unit quaternion (Book §4.2), ``C = (q0^2 - qv.qv) I + 2 qv qv^T + 2 q0 [qv x]``.
 
     ``dcm_from_quat(q_bn)`` is ``C_bn``. ``q`` must be unit within ``QUAT_UNIT_TOL``.
+
+    Parameters
+    ----------
+    q : array_like
+        Unit quaternions, shape (..., 4).
+
+    Returns
+    -------
+    numpy.ndarray
+        Rotation matrices, shape (..., 3, 3).
+
+    Raises
+    ------
+    ValueError
+        If ``q`` does not have shape (..., 4), holds NaN/inf, or has ``| |q| - 1 |`` > ``QUAT_UNIT_TOL``.
+    TypeError
+        If ``q`` is not real numeric array-like.
     """
     return _dcm_from_unit_quat(check_unit_quaternion(q, "q"))
 
@@ -394,13 +536,49 @@ def quat_from_dcm(C) -> np.ndarray:
     ``4 q0^2`` and ``4 q_i^2``; the largest one is square-rooted and the other three
     components follow from ``C_ij -/+ C_ji`` divided by it, which stays accurate at 180°.
     ``quat_from_dcm(C_bn)`` is ``q_bn``. ``C`` must be a rotation matrix within ``DCM_ORTHO_TOL``.
+
+    Parameters
+    ----------
+    C : array_like
+        Rotation matrices, shape (..., 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Unit quaternions with q0 >= 0, shape (..., 4).
+
+    Raises
+    ------
+    ValueError
+        If ``C`` does not have shape (..., 3, 3), holds NaN/inf, is not orthonormal within ``DCM_ORTHO_TOL``
+        or has det <= 0.
+    TypeError
+        If ``C`` is not real numeric array-like.
     """
     return _quat_from_rotation(check_rotation_matrix(C, "C"))
 
 
 # ----------------------------------------------------------------------------- rotation vector <-> DCM
 def dcm_from_rotvec(phi) -> np.ndarray:
-    """Rodrigues' formula (Book §4.3): ``C = I + sin(p)/p [phi x] + (1 - cos p)/p^2 [phi x]^2``, ``p = |phi|``."""
+    """Rodrigues' formula (Book §4.3): ``C = I + sin(p)/p [phi x] + (1 - cos p)/p^2 [phi x]^2``, ``p = |phi|``.
+
+    Parameters
+    ----------
+    phi : array_like
+        Rotation vectors (rad), shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Rotation matrices, shape (..., 3, 3).
+
+    Raises
+    ------
+    ValueError
+        If ``phi`` does not have a last axis of length 3 or holds NaN/inf.
+    TypeError
+        If ``phi`` is not real numeric array-like.
+    """
     phi = _vectors(phi, "phi")
     angle_sq = np.sum(phi * phi, axis=-1)
     a, b = _rodrigues_coeffs(angle_sq)
@@ -409,7 +587,26 @@ def dcm_from_rotvec(phi) -> np.ndarray:
 
 
 def rotvec_from_dcm(C) -> np.ndarray:
-    """Rotation vector (``|phi| <= pi``) of a rotation matrix, via Shepperd's quaternion."""
+    """Rotation vector (``|phi| <= pi``) of a rotation matrix, via Shepperd's quaternion.
+
+    Parameters
+    ----------
+    C : array_like
+        Rotation matrices, shape (..., 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Rotation vectors phi (rad), |phi| <= pi, shape (..., 3).
+
+    Raises
+    ------
+    ValueError
+        If ``C`` does not have shape (..., 3, 3), holds NaN/inf, is not orthonormal within ``DCM_ORTHO_TOL``
+        or has det <= 0.
+    TypeError
+        If ``C`` is not real numeric array-like.
+    """
     return rotvec_from_quat(_quat_from_rotation(check_rotation_matrix(C, "C")))
 
 
@@ -418,6 +615,23 @@ def dcm_from_euler(euler) -> np.ndarray:
     """``C_bn = C_z(psi) C_x(theta) C_y(gamma)`` from ``euler = [pitch theta, roll gamma, yaw psi]`` (rad).
 
     See the module docstring for the written-out matrix and the sign conventions.
+
+    Parameters
+    ----------
+    euler : array_like
+        Euler angles [pitch, roll, yaw] (rad), shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``C_bn``, shape (..., 3, 3).
+
+    Raises
+    ------
+    ValueError
+        If ``euler`` does not have a last axis of length 3 or holds NaN/inf.
+    TypeError
+        If ``euler`` is not real numeric array-like.
     """
     euler = _vectors(euler, "euler")
     st, sg, sp = np.sin(euler[..., 0]), np.sin(euler[..., 1]), np.sin(euler[..., 2])
@@ -459,6 +673,24 @@ def euler_from_dcm(C_bn) -> np.ndarray:
     ``yaw = atan2(-C[0,1], C[1,1])`` in (-pi, pi]. At gimbal lock (``cos(pitch) <
     GIMBAL_LOCK_TOL``) roll is set to 0 and ``yaw = atan2(C[1,0], C[0,0])``.
     ``C_bn`` must be a rotation matrix within ``DCM_ORTHO_TOL``.
+
+    Parameters
+    ----------
+    C_bn : array_like
+        Rotation matrices body -> navigation, shape (..., 3, 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        [pitch, roll, yaw] (rad), pitch in [-pi/2, pi/2], roll and yaw in (-pi, pi], shape (..., 3).
+
+    Raises
+    ------
+    ValueError
+        If ``C_bn`` does not have shape (..., 3, 3), holds NaN/inf, is not orthonormal within ``DCM_ORTHO_TOL``
+        or has det <= 0.
+    TypeError
+        If ``C_bn`` is not real numeric array-like.
     """
     return _euler_from_rotation(check_rotation_matrix(C_bn, "C_bn"))
 
@@ -467,6 +699,23 @@ def quat_from_euler(euler) -> np.ndarray:
     """``q_bn = q_z(psi) ⊗ q_x(theta) ⊗ q_y(gamma)`` (``q0 >= 0``) from ``[pitch, roll, yaw]`` (rad).
 
     ``q_x(a) = [cos(a/2), sin(a/2), 0, 0]`` etc., matching :func:`dcm_from_euler`.
+
+    Parameters
+    ----------
+    euler : array_like
+        Euler angles [pitch, roll, yaw] (rad), shape (..., 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``q_bn`` with q0 >= 0, shape (..., 4).
+
+    Raises
+    ------
+    ValueError
+        If ``euler`` does not have a last axis of length 3 or holds NaN/inf.
+    TypeError
+        If ``euler`` is not real numeric array-like.
     """
     euler = _vectors(euler, "euler")
     half = 0.5 * euler
@@ -480,7 +729,25 @@ def quat_from_euler(euler) -> np.ndarray:
 
 
 def euler_from_quat(q_bn) -> np.ndarray:
-    """Euler angles ``[pitch, roll, yaw]`` (rad) of a unit quaternion ``q_bn`` (via its DCM)."""
+    """Euler angles ``[pitch, roll, yaw]`` (rad) of a unit quaternion ``q_bn`` (via its DCM).
+
+    Parameters
+    ----------
+    q_bn : array_like
+        Unit quaternions body -> navigation, shape (..., 4).
+
+    Returns
+    -------
+    numpy.ndarray
+        [pitch, roll, yaw] (rad), as :func:`euler_from_dcm`, shape (..., 3).
+
+    Raises
+    ------
+    ValueError
+        If ``q_bn`` does not have shape (..., 4), holds NaN/inf, or has ``| |q_bn| - 1 |`` > ``QUAT_UNIT_TOL``.
+    TypeError
+        If ``q_bn`` is not real numeric array-like.
+    """
     return _euler_from_rotation(_dcm_from_unit_quat(check_unit_quaternion(q_bn, "q_bn")))
 
 
@@ -490,6 +757,23 @@ def dcm_orthonormalize(C) -> np.ndarray:
 
     Used to remove the slow loss of orthogonality of an integrated DCM (Book §4.2).
     Raises ``ValueError`` if ``det(C) <= 0`` (no nearby proper rotation).
+
+    Parameters
+    ----------
+    C : array_like
+        Nearly orthonormal matrices, shape (..., 3, 3), det > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        The nearest rotation matrices, shape (..., 3, 3).
+
+    Raises
+    ------
+    ValueError
+        If a determinant is <= 0, or ``C`` does not have shape (..., 3, 3) or holds NaN/inf.
+    TypeError
+        If ``C`` is not real numeric array-like.
     """
     C = _matrices(C, "C")
     if C.size and np.any(np.linalg.det(C) <= 0):
@@ -504,6 +788,25 @@ def compose_rotvec(phi_a, phi_b) -> np.ndarray:
     Finite rotations do not commute, so this is not ``phi_a + phi_b``; to second order
     it is ``phi_a + phi_b + (phi_a x phi_b)/2`` (the non-commutativity term behind
     coning, Book §4.3).
+
+    Parameters
+    ----------
+    phi_a : array_like
+        Second rotation (rad), shape (..., 3).
+    phi_b : array_like
+        First rotation (rad), shape (..., 3), broadcast against ``phi_a``.
+
+    Returns
+    -------
+    numpy.ndarray
+        The composed rotation vector (rad), |phi| <= pi, shape (broadcast) + (3,).
+
+    Raises
+    ------
+    ValueError
+        If an input does not have a last axis of 3, holds NaN/inf, or the two do not broadcast.
+    TypeError
+        If an input is not real numeric array-like.
     """
     qa = quat_from_rotvec(as_array(phi_a, "phi_a", shape=(3,)))
     qb = quat_from_rotvec(as_array(phi_b, "phi_b", shape=(3,)))

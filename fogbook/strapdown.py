@@ -131,8 +131,12 @@ class NavResult:
 class NavErrors:
     """Navigation errors (computed minus true) at the nav nodes.
 
-    att : (..., m+1, 3) attitude error phi (rad, ENU; C_bn_computed = (I - [phi x]) C_bn_true);
-    vel : (..., m+1, 3) velocity error (m/s); pos : (..., m+1, 3) [dlat rad, dlon rad, dh m];
+    Attributes
+    ----------
+    t : (m+1,) node times (s).
+    att : (..., m+1, 3) attitude error phi (rad, ENU; C_bn_computed = (I - [phi x]) C_bn_true).
+    vel : (..., m+1, 3) velocity error (m/s).
+    pos : (..., m+1, 3) [dlat rad, dlon rad, dh m].
     pos_m : (..., m+1, 3) position error as east, north, up metres.
     """
 
@@ -838,6 +842,11 @@ def navigate(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str = "incremen
     See Also
     --------
     navigate_reference : the same equations as a plain per-cycle loop (tested equal).
+
+    Raises
+    ------
+    ValueError
+        For inputs of the wrong shape or kind (named), or ``block_time`` above 60 s.
     """
     dtheta, dv, dt, n = _check_increments(dtheta, dv, dt, inputs, n_samples, coning, vertical)
     N = dtheta.shape[-2]
@@ -903,10 +912,23 @@ def velocity_increment(dtheta_s, dv_s, k, n: int) -> np.ndarray:
     ``dV' = dV + 1/2 dtheta x dV + 1/6 dtheta x (dtheta x dV) + sum_i k_i (dtheta_i x dv_last + dv_i x dtheta_last)``
 
     with dtheta, dV the sums of the cycle's last ``n`` sub-samples (rotation compensation to
-    third order) and the sculling term over all given samples (``dtheta_s``, ``dv_s`` (n, 3), or
-    (2n, 3) with the previous cycle's samples first); ``k`` are the coning coefficients of
-    :func:`fogbook.attitude.coning_coefficients` in the cross-with-last-sample form (len(dtheta_s) - 1
-    of them), used in their coning/sculling dual form.
+    third order) and the sculling term over all given samples, the coning coefficients used in their
+    coning/sculling dual form.
+
+    Parameters
+    ----------
+    dtheta_s, dv_s : (n, 3) or (2n, 3) array_like
+        The cycle's angle (rad) and velocity (m/s) increments; (2n, 3) with the previous cycle's samples first.
+    k : array_like
+        Coning coefficients of :func:`fogbook.attitude.coning_coefficients` in the cross-with-last-sample
+        form (len(dtheta_s) - 1 of them).
+    n : int
+        Samples of the cycle itself.
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) dV' (m/s).
     """
     dtheta_s, dv_s = np.asarray(dtheta_s, float), np.asarray(dv_s, float)
     dth, dV = dtheta_s[-n:].sum(axis=0), dv_s[-n:].sum(axis=0)
@@ -942,6 +964,38 @@ def navigate_reference(dtheta, dv, dt: float, *, att0, vel0, pos0, inputs: str =
     latitude/longitude step by < 1e-17 rad. The position is kept as p_0 plus the summed steps, so
     that adding 1e-7 rad steps to a latitude of ~0.6 rad does not accumulate rounding.
     With ``vertical="fixed"`` v_U = 0 and h = h_0.
+
+    Parameters
+    ----------
+    dtheta, dv : (N, 3) array_like
+        Body angle (rad) and velocity (m/s) increments, or rates and specific force with ``inputs="rate"``.
+    dt : float
+        IMU sample interval (s).
+    att0, vel0, pos0 : array_like
+        Initial attitude (quaternion q_bn or Euler [pitch, roll, yaw] rad), ENU velocity (m/s) and
+        [lat rad, lon rad, h m].
+    inputs : {"increment", "rate"}
+        What ``dtheta`` and ``dv`` hold.
+    n_samples : int
+        IMU samples per cycle (1–5).
+    coning : {"optimal", "taylor"}
+        Coning-coefficient family.
+    previous : bool
+        Also use the previous cycle's samples (Book §4.7).
+    vertical : {"free", "fixed"}
+        "fixed" holds the height and zero vertical velocity.
+    t0 : float
+        Time of the first node.
+
+    Returns
+    -------
+    NavResult
+        The navigation solution at the cycle nodes.
+
+    Raises
+    ------
+    ValueError
+        If ``dtheta`` is not (N, 3) (one run only), or the trajectory reaches a pole.
     """
     dtheta, dv, dt, n = _check_increments(dtheta, dv, dt, inputs, n_samples, coning, vertical)
     if dtheta.ndim != 2:
@@ -1039,10 +1093,26 @@ def _initial_state(att0, vel0, pos0, lead):
 
 
 def navigate_truth(imu, truth, **kwargs) -> NavResult:
-    """Navigate ``imu`` (anything with dtheta, dv, dt) starting from ``truth``'s first node.
+    """Navigate ``imu`` starting from ``truth``'s first node.
 
-    ``truth`` is a :class:`fogbook.sim.MotionTruth` (q_bn, vel_n, pos, t); keyword
-    arguments go to :func:`navigate`.
+    Parameters
+    ----------
+    imu : ImuData or MotionTruth
+        Anything with ``dtheta``, ``dv`` and ``dt``.
+    truth : fogbook.sim.MotionTruth
+        The exact motion (q_bn, vel_n, pos, t); its first node is the initial state.
+    **kwargs
+        Passed to :func:`navigate`.
+
+    Returns
+    -------
+    NavResult
+        The navigation solution.
+
+    Raises
+    ------
+    TypeError
+        If ``imu`` lacks dtheta, dv or dt, or ``truth`` is not a MotionTruth.
     """
     for name in ("dtheta", "dv", "dt"):
         if not hasattr(imu, name):
@@ -1056,7 +1126,18 @@ def navigate_truth(imu, truth, **kwargs) -> NavResult:
 
 
 def position_error_m(pos, pos_true) -> np.ndarray:
-    """Position difference [dlat, dlon, dh] converted to east, north, up metres at the true position."""
+    """Position difference [dlat, dlon, dh] converted to east, north, up metres at the true position.
+
+    Parameters
+    ----------
+    pos, pos_true : (..., 3) array_like
+        Computed and true [lat rad, lon rad, h m].
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) east, north, up errors (m).
+    """
     pos = as_array(pos, "pos", shape=(3,))
     pos_true = as_array(pos_true, "pos_true", shape=(3,))
     d = pos - pos_true
@@ -1066,7 +1147,27 @@ def position_error_m(pos, pos_true) -> np.ndarray:
 
 
 def nav_errors(result: NavResult, truth) -> NavErrors:
-    """Errors of ``result`` against ``truth`` (a MotionTruth sampled at the IMU rate) at the nav nodes."""
+    """Errors of ``result`` against ``truth`` at the nav nodes.
+
+    Parameters
+    ----------
+    result : NavResult
+        A navigation solution.
+    truth : fogbook.sim.MotionTruth
+        The exact motion, sampled at the IMU rate.
+
+    Returns
+    -------
+    NavErrors
+        Computed minus true.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not a NavResult.
+    ValueError
+        If ``truth`` has fewer nodes than the navigation needs.
+    """
     if not isinstance(result, NavResult):
         raise TypeError(f"result must be a NavResult, got {type(result).__name__}")
     m1 = result.t.size

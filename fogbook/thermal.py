@@ -40,7 +40,20 @@ __all__ = ["ThermalModel", "thermal_design", "fit_thermal_model", "fit_thermal_m
 
 
 def temperature_rate(temperature, fs: float) -> np.ndarray:
-    """dT/dt (degC/s) of a temperature record sampled at ``fs`` Hz: centred differences, one-sided at the ends."""
+    """dT/dt (degC/s) of a temperature record: centred differences, one-sided at the ends.
+
+    Parameters
+    ----------
+    temperature : (n,) array_like
+        Temperature (degC).
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) dT/dt (degC/s).
+    """
     temp = as_array(temperature, "temperature", ndim=1, min_len=2)
     return np.gradient(temp, 1.0 / check_positive(fs, "fs"))
 
@@ -59,8 +72,38 @@ def thermal_design(temperature, rate=None, input_rate=0.0, *, bias_degree: int =
     """Design matrix A (n, m) of the compensation model and its column names (module docstring).
 
     Columns: ``b0 .. b<p>`` = (T - T_ref)^i; ``k_shupe`` = dT/dt (degC/s), when ``shupe``; ``s0 .. s<q>`` =
-    w (T - T_ref)^i, when ``sf_degree`` is given. ``temperature`` (n,) degC; ``rate`` (n,) degC/s (needed
-    with ``shupe``); ``input_rate`` scalar or (n,) rad/s.
+    w (T - T_ref)^i, when ``sf_degree`` is given.
+
+    Parameters
+    ----------
+    temperature : (n,) array_like
+        Gyro temperature (degC).
+    rate : (n,) array_like, optional
+        dT/dt (degC/s); needed with ``shupe``.
+    input_rate : float or (n,) array_like
+        True input rate w (rad/s).
+    bias_degree : int
+        Degree p of the bias polynomial.
+    sf_degree : int, optional
+        Degree q of the scale-factor polynomial; None for none.
+    shupe : bool
+        Include the dT/dt column.
+    temp_ref : float
+        T_ref (degC).
+
+    Returns
+    -------
+    A : (n, m) numpy.ndarray
+        The design matrix.
+    names : tuple of str
+        Its column names.
+
+    Raises
+    ------
+    TypeError
+        If ``shupe`` is not a bool.
+    ValueError
+        If the Shupe column is asked for without ``rate``.
     """
     temp = as_array(temperature, "temperature", ndim=1, min_len=2)
     bias_degree = check_int(bias_degree, "bias_degree", minimum=0)
@@ -85,10 +128,22 @@ def thermal_design(temperature, rate=None, input_rate=0.0, *, bias_degree: int =
 class ThermalModel:
     """A fitted thermal compensation model (SI: rad/s, degC, degC/s).
 
-    names : coefficient names (``b0``.., ``k_shupe``, ``s0``..); coefficients (m,) in SI (b_i rad/s per
-    degC^i, k_shupe rad/s per degC/s, s_i per degC^i); covariance (m, m) = sigma^2 (A'A)^-1;
-    residual_rms : sigma, the rms residual with n - m degrees of freedom (rad/s); temp_ref (degC);
-    bias_degree, sf_degree, shupe : the model's form; n : samples fitted.
+    Attributes
+    ----------
+    names : tuple of str
+        Coefficient names (``b0``.., ``k_shupe``, ``s0``..).
+    coefficients : (m,) numpy.ndarray
+        In SI: b_i rad/s per degC^i, k_shupe rad/s per degC/s, s_i per degC^i.
+    covariance : (m, m) numpy.ndarray
+        sigma^2 (A'A)^-1.
+    residual_rms : float
+        sigma, the rms residual with n - m degrees of freedom (rad/s).
+    temp_ref : float
+        T_ref (degC).
+    bias_degree, sf_degree, shupe : int, int or None, bool
+        The model's form (bias polynomial degree, scale-factor polynomial degree or None, Shupe column).
+    n : int
+        Samples fitted.
     """
 
     names: tuple[str, ...]
@@ -110,13 +165,37 @@ class ThermalModel:
         return np.sqrt(np.diag(self.covariance))
 
     def bias(self, temperature, rate=None) -> np.ndarray:
-        """b(T, dT/dt) (rad/s) of the fitted model."""
+        """b(T, dT/dt) (rad/s) of the fitted model.
+
+        Parameters
+        ----------
+        temperature : array_like
+            Gyro temperature (degC).
+        rate : array_like, optional
+            dT/dt (degC/s); needed when the model has the Shupe term.
+
+        Returns
+        -------
+        numpy.ndarray
+            The bias, shaped like ``temperature`` (rad/s).
+        """
         a, _ = thermal_design(temperature, rate, 0.0, bias_degree=self.bias_degree, sf_degree=None,
                               shupe=self.shupe, temp_ref=self.temp_ref)
         return a @ self.coefficients[: a.shape[1]]
 
     def scale_factor(self, temperature) -> np.ndarray:
-        """s(T) (relative) of the fitted model; 0 when the model has no scale-factor terms."""
+        """s(T) (relative) of the fitted model; 0 when the model has no scale-factor terms.
+
+        Parameters
+        ----------
+        temperature : array_like
+            Gyro temperature (degC).
+
+        Returns
+        -------
+        numpy.ndarray
+            The relative scale-factor error, shaped like ``temperature``.
+        """
         temp = as_array(temperature, "temperature", ndim=1)
         if self.sf_degree is None:
             return np.zeros(temp.shape)
@@ -125,12 +204,33 @@ class ThermalModel:
         return sum(c * d**i for i, c in enumerate(s))
 
     def compensate(self, output, temperature, rate=None) -> np.ndarray:
-        """The input rate the model infers, (y - b(T, dT/dt)) / (1 + s(T)) (rad/s); ``output`` (n,) or (runs, n)."""
+        """The input rate the model infers, (y - b(T, dT/dt)) / (1 + s(T)) (rad/s).
+
+        Parameters
+        ----------
+        output : (n,) or (runs, n) array_like
+            Gyro output y (rad/s).
+        temperature : (n,) array_like
+            Gyro temperature (degC).
+        rate : (n,) array_like, optional
+            dT/dt (degC/s); needed when the model has the Shupe term.
+
+        Returns
+        -------
+        numpy.ndarray
+            The compensated rate, shaped like ``output`` (rad/s).
+        """
         y = as_array(output, "output", ndim=(1, 2))
         return (y - self.bias(temperature, rate)) / (1.0 + self.scale_factor(temperature))
 
     def datasheet(self) -> dict[str, float]:
-        """Coefficients in datasheet units: b_i deg/h per degC^i, k_shupe deg/h per (degC/min), s_i ppm per degC^i."""
+        """Coefficients in datasheet units: b_i deg/h per degC^i, k_shupe deg/h per (degC/min), s_i ppm per degC^i.
+
+        Returns
+        -------
+        dict of str to float
+            Name → value.
+        """
         out = {}
         for name, value in zip(self.names, self.coefficients):
             if name.startswith("b"):
@@ -142,6 +242,13 @@ class ThermalModel:
         return out
 
     def summary(self) -> str:
+        """One line: samples fitted, T_ref, each coefficient in datasheet units and the residual rms.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         units = {"k_shupe": "deg/h per degC/min"}
         parts = []
         for name, value in self.datasheet().items():
@@ -205,6 +312,16 @@ def fit_thermal_model(output, temperature, rate=None, input_rate=0.0, *, fs: flo
     sf_degree : degree q of the scale-factor polynomial (s_0 .. s_q), or None for none (a static test).
     shupe : include the k_S dT/dt column.
     temp_ref : T_ref (degC).
+
+    Returns
+    -------
+    ThermalModel or tuple of ThermalModel
+        The fitted model; one per record for (runs, n) ``output``.
+
+    Raises
+    ------
+    ValueError
+        If the columns are (nearly) dependent: the test cannot separate them (e.g. a constant temperature).
     """
     a, scale, target, names = _prepare(output, temperature, rate, input_rate, fs, bias_degree, sf_degree, shupe,
                                        temp_ref)
@@ -221,7 +338,33 @@ def fit_thermal_model_reference(output, temperature, rate=None, input_rate=0.0, 
                                 temp_ref: float = 20.0) -> ThermalModel:
     """The same fit by the textbook normal equations, x = (A'A)^-1 A'(y - w), on the unit-rms columns.
 
-    The plain reference for :func:`fit_thermal_model` (same parameters).
+    The plain reference for :func:`fit_thermal_model`.
+
+    Parameters
+    ----------
+    output : (n,) array_like
+        Gyro output (rad/s), one record.
+    temperature : (n,) array_like
+        Gyro temperature (degC).
+    rate : (n,) array_like, optional
+        dT/dt (degC/s); default :func:`temperature_rate` at ``fs``.
+    input_rate : float or (n,) array_like
+        True input rate (rad/s), subtracted from the output.
+    fs : float, optional
+        Sampling rate (Hz), needed only to difference the temperature.
+    bias_degree : int
+        Degree of the bias polynomial.
+    sf_degree : int, optional
+        Degree of the scale-factor polynomial; None for none.
+    shupe : bool
+        Include the dT/dt column.
+    temp_ref : float
+        T_ref (degC).
+
+    Returns
+    -------
+    ThermalModel
+        The fitted model.
     """
     a, scale, target, names = _prepare(output, temperature, rate, input_rate, fs, bias_degree, sf_degree, shupe,
                                        temp_ref)

@@ -49,8 +49,19 @@ def _series(x, name: str = "x", min_len: int = 8) -> np.ndarray:
 def remove_trend(x, order: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Remove a polynomial trend of degree ``order`` (0: the mean) by least squares.
 
-    Returns (residual, trend). Book §1.3.3: the ARMA model is fitted to the
-    zero-mean, trend-free part of the static output.
+    Book §1.3.3: the ARMA model is fitted to the zero-mean, trend-free part of the static output.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    order : int
+        Degree of the trend.
+
+    Returns
+    -------
+    residual, trend : numpy.ndarray
+        x minus the trend, and the trend.
     """
     x = _series(x)
     order = check_int(order, "order", minimum=0)
@@ -63,9 +74,22 @@ def remove_trend(x, order: int = 1) -> tuple[np.ndarray, np.ndarray]:
 def screen_outliers(x, k: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
     """Replace samples farther than ``k`` robust standard deviations from the median.
 
-    The robust standard deviation is 1.4826 * MAD (equal to sigma for Gaussian
-    data). Outliers are replaced by linear interpolation between their good
-    neighbours. Returns (cleaned, outlier_mask).
+    The robust standard deviation is 1.4826 * MAD (equal to sigma for Gaussian data). Outliers are replaced by
+    linear interpolation between their good neighbours.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    k : float
+        The threshold in robust standard deviations.
+
+    Returns
+    -------
+    cleaned : numpy.ndarray
+        The series with outliers replaced.
+    outlier_mask : numpy.ndarray
+        True at the replaced samples.
     """
     x = _series(x)
     k = check_positive(k, "k")
@@ -81,7 +105,23 @@ def screen_outliers(x, k: float = 5.0) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class StationarityTest:
-    """Result of a nonparametric trend test on segment mean squares or values."""
+    """Result of a nonparametric trend test on segment mean squares or values.
+
+    Attributes
+    ----------
+    statistic : float
+        The count (arrangements or runs).
+    expected, std : float
+        Its mean and standard deviation for a stationary record.
+    z : float
+        (statistic - expected) / std.
+    p_value : float
+        Two-sided p-value.
+    stationary : bool
+        Whether the test accepts stationarity at its level.
+    name : str
+        The test's name.
+    """
 
     statistic: float
     expected: float
@@ -103,6 +143,25 @@ def reverse_arrangements_test(x, n_segments: int = 40, alpha: float = 0.05) -> S
     i < j with ms_i > ms_j of the segment mean squares. For a stationary record
     A has mean M(M-1)/4 and variance M(2M+5)(M-1)/72 (M segments); a trend in the
     mean square makes |z| large.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    n_segments : int
+        Number of equal segments.
+    alpha : float
+        Significance level.
+
+    Returns
+    -------
+    StationarityTest
+        The test.
+
+    Raises
+    ------
+    ValueError
+        If x has fewer than 2 samples per segment.
     """
     x = _series(x)
     M = check_int(n_segments, "n_segments", minimum=10)
@@ -124,6 +183,25 @@ def runs_test(x, n_segments: int = 40, alpha: float = 0.05) -> StationarityTest:
 
     For M segment means split evenly about the median the number of runs has mean
     M/2 + 1 and variance M(M-2)/(4(M-1)); too few runs indicate a slow drift.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    n_segments : int
+        Number of equal segments.
+    alpha : float
+        Significance level.
+
+    Returns
+    -------
+    StationarityTest
+        The test.
+
+    Raises
+    ------
+    ValueError
+        If x has fewer than 2 samples per segment.
     """
     x = _series(x)
     M = check_int(n_segments, "n_segments", minimum=10)
@@ -144,7 +222,19 @@ def runs_test(x, n_segments: int = 40, alpha: float = 0.05) -> StationarityTest:
 
 @dataclass(frozen=True)
 class NormalityTest:
-    """Jarque-Bera normality test: skewness, excess kurtosis, statistic, p-value."""
+    """Jarque-Bera normality test.
+
+    Attributes
+    ----------
+    skewness, excess_kurtosis : float
+        The sample's S and K.
+    statistic : float
+        JB.
+    p_value : float
+        Its p-value.
+    normal : bool
+        Whether normality is accepted at the test's level.
+    """
 
     skewness: float
     excess_kurtosis: float
@@ -154,7 +244,25 @@ class NormalityTest:
 
 
 def jarque_bera(x, alpha: float = 0.05) -> NormalityTest:
-    """Jarque-Bera test, JB = n/6 (S^2 + K^2/4), chi-square with 2 dof: p = exp(-JB/2)."""
+    """Jarque-Bera test, JB = n/6 (S^2 + K^2/4), chi-square with 2 dof: p = exp(-JB/2).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    alpha : float
+        Significance level.
+
+    Returns
+    -------
+    NormalityTest
+        The test.
+
+    Raises
+    ------
+    ValueError
+        If x is constant.
+    """
     x = _series(x)
     alpha = check_in_range(alpha, "alpha", 0.0, 1.0, inclusive=False)
     d = x - x.mean()
@@ -170,7 +278,23 @@ def jarque_bera(x, alpha: float = 0.05) -> NormalityTest:
 
 @dataclass(frozen=True)
 class Preprocessed:
-    """Output of :func:`preprocess`: the model-ready series and what was removed."""
+    """Output of :func:`preprocess`: the model-ready series and what was removed.
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        The zero-mean, trend-free, outlier-screened series.
+    trend : numpy.ndarray
+        The removed trend.
+    outliers : numpy.ndarray
+        Mask of the replaced samples.
+    stationarity : StationarityTest
+        Reverse-arrangements test of the result.
+    runs : StationarityTest
+        Runs test of the result.
+    normality : NormalityTest
+        Jarque-Bera test of the result.
+    """
 
     x: np.ndarray
     trend: np.ndarray
@@ -181,7 +305,24 @@ class Preprocessed:
 
 
 def preprocess(x, trend_order: int = 1, outlier_k: float = 5.0, n_segments: int = 40) -> Preprocessed:
-    """Book §1.3.3 preprocessing: outlier screening, trend removal, stationarity and normality checks."""
+    """Book §1.3.3 preprocessing: outlier screening, trend removal, stationarity and normality checks.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    trend_order : int
+        Degree of the removed polynomial trend (0: the mean).
+    outlier_k : float
+        Robust standard deviations beyond which a sample is an outlier.
+    n_segments : int
+        Segments of the stationarity tests.
+
+    Returns
+    -------
+    Preprocessed
+        The series and the tests.
+    """
     x = _series(x)
     clean, bad = screen_outliers(x, outlier_k)
     resid, trend = remove_trend(clean, trend_order)
@@ -200,7 +341,25 @@ def _autocov(x: np.ndarray, nlags: int) -> np.ndarray:
 
 
 def acf(x, nlags: int = 40) -> np.ndarray:
-    """Sample autocorrelation r_k = c_k / c_0, k = 0..nlags (biased, as in Box-Jenkins)."""
+    """Sample autocorrelation r_k = c_k / c_0, k = 0..nlags (biased, as in Box-Jenkins).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    nlags : int
+        Largest lag, < len(x).
+
+    Returns
+    -------
+    numpy.ndarray
+        (nlags + 1,) r_0..r_nlags.
+
+    Raises
+    ------
+    ValueError
+        If ``nlags`` is not below len(x).
+    """
     x = _series(x)
     nlags = check_int(nlags, "nlags", minimum=1)
     if nlags >= x.size:
@@ -224,7 +383,20 @@ def _levinson(r: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray, float]
 
 
 def pacf(x, nlags: int = 40) -> np.ndarray:
-    """Sample partial autocorrelation (Durbin-Levinson on the biased ACF), lags 0..nlags."""
+    """Sample partial autocorrelation (Durbin-Levinson on the biased ACF), lags 0..nlags.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    nlags : int
+        Largest lag.
+
+    Returns
+    -------
+    numpy.ndarray
+        (nlags + 1,) partial autocorrelations (1 at lag 0).
+    """
     r = acf(x, nlags)
     _, refl, _ = _levinson(r, nlags)
     return np.concatenate([[1.0], refl])
@@ -233,9 +405,24 @@ def pacf(x, nlags: int = 40) -> np.ndarray:
 def acf_band(n: int, nlags: int, confidence: float = 0.95, r=None) -> np.ndarray:
     """Half-width of the confidence band of the ACF/PACF under the white-noise null.
 
-    Without ``r`` it is z / sqrt(n) for every lag (PACF, or ACF of white noise);
-    with the sample ACF ``r`` it is Bartlett's z sqrt((1 + 2 sum_{j<k} r_j^2)/n)
-    for the ACF at lag k (the band for an MA(k-1) null).
+    Without ``r`` it is z / sqrt(n) for every lag (PACF, or ACF of white noise); with the sample ACF ``r`` it is
+    Bartlett's z sqrt((1 + 2 sum_{j<k} r_j^2)/n) for the ACF at lag k (the band for an MA(k-1) null).
+
+    Parameters
+    ----------
+    n : int
+        Length of the series.
+    nlags : int
+        Largest lag.
+    confidence : float
+        Two-sided probability of the band.
+    r : array_like, optional
+        The sample ACF (for Bartlett's band).
+
+    Returns
+    -------
+    numpy.ndarray
+        (nlags + 1,) half-widths.
     """
 
     n = check_int(n, "n", minimum=2)
@@ -254,12 +441,28 @@ def acf_band(n: int, nlags: int, confidence: float = 0.95, r=None) -> np.ndarray
 class ArmaModel:
     """A fitted ARMA(p, q) model of a zero-mean series (Book §1.3.2).
 
-    ``ar`` = [phi_1..phi_p], ``ma`` = [theta_1..theta_q] in
-    x_t = sum phi_i x_{t-i} + e_t + sum theta_j e_{t-j}; ``sigma2`` the variance of
-    e_t; ``residuals`` the fitted e_t over the conditioned sample; ``stderr`` the
-    asymptotic standard errors of [ar, ma] (nan when not available); ``loglik``
-    the Gaussian (conditional) log-likelihood with the information criteria
-    AIC = -2L + 2k and BIC = -2L + k ln n (k = p + q + 1 parameters).
+    x_t = sum phi_i x_{t-i} + e_t + sum theta_j e_{t-j}.
+
+    Attributes
+    ----------
+    ar : numpy.ndarray
+        [phi_1..phi_p].
+    ma : numpy.ndarray
+        [theta_1..theta_q].
+    sigma2 : float
+        The variance of e_t.
+    residuals : numpy.ndarray
+        The fitted e_t over the conditioned sample.
+    stderr : numpy.ndarray
+        The asymptotic standard errors of [ar, ma] (nan when not available).
+    n_obs : int
+        Observations the likelihood is over.
+    method : str
+        How it was fitted.
+    loglik : float
+        The Gaussian (conditional) log-likelihood.
+    aic, bic : float
+        AIC = -2L + 2k and BIC = -2L + k ln n (k = p + q + 1 parameters).
     """
 
     ar: np.ndarray
@@ -289,7 +492,13 @@ class ArmaModel:
         return _roots_outside(np.concatenate([[1.0], self.ma]))
 
     def variance(self) -> float:
-        """Process variance gamma_0 implied by the model."""
+        """Process variance gamma_0 implied by the model.
+
+        Returns
+        -------
+        float
+            gamma_0 (the series' unit squared).
+        """
         return float(arma_acf(self.ar, self.ma, self.sigma2, 0)[0])
 
 
@@ -339,10 +548,25 @@ def _burg(x: np.ndarray, p: int) -> tuple[np.ndarray, float]:
 def fit_ar(x, p: int, method: str = "yule_walker", *, demean: bool = True) -> ArmaModel:
     """Fit an AR(p) model (Book §1.3.2).
 
-    ``method``: "yule_walker" (Levinson-Durbin on the biased autocovariance; sigma2
-    is its innovation variance), "burg" (lattice; sigma2 the Burg recursion
-    value) or "ls" (ordinary least squares conditional on the first p samples).
     Standard errors are the asymptotic sqrt(diag(sigma2 Gamma_p^-1)/n).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    p : int
+        The order.
+    method : {"yule_walker", "burg", "ls"}
+        "yule_walker" (Levinson-Durbin on the biased autocovariance; sigma2 is its innovation variance),
+        "burg" (lattice; sigma2 the Burg recursion value) or "ls" (ordinary least squares conditional on the
+        first p samples).
+    demean : bool
+        Remove the mean first.
+
+    Returns
+    -------
+    ArmaModel
+        The fitted model.
     """
     x = _series(x)
     p = check_int(p, "p", minimum=1)
@@ -391,10 +615,30 @@ def _hannan_rissanen(x: np.ndarray, p: int, q: int) -> np.ndarray:
 def fit_arma(x, p: int, q: int, *, demean: bool = True, start: int | None = None) -> ArmaModel:
     """Fit ARMA(p, q) by Hannan-Rissanen then conditional sum of squares (Book §1.3.2).
 
-    The CSS objective conditions on the first ``start`` samples (default p) and
-    sets e_t = 0 before them; it is minimised by ``scipy.optimize.least_squares``
-    (Levenberg-Marquardt) from the Hannan-Rissanen estimate. With q = 0 it is
+    The CSS objective conditions on the first ``start`` samples and sets e_t = 0 before them; it is minimised by
+    ``scipy.optimize.least_squares`` (Levenberg-Marquardt) from the Hannan-Rissanen estimate. With q = 0 it is
     ordinary least squares. Standard errors from sigma2 (J'J)^-1 at the optimum.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    p, q : int
+        The orders, p + q >= 1.
+    demean : bool
+        Remove the mean first.
+    start : int, optional
+        Samples conditioned on (default p).
+
+    Returns
+    -------
+    ArmaModel
+        The fitted model.
+
+    Raises
+    ------
+    ValueError
+        If p + q < 1.
     """
 
     x = _series(x)
@@ -422,7 +666,21 @@ def fit_arma(x, p: int, q: int, *, demean: bool = True, start: int | None = None
 
 @dataclass(frozen=True)
 class OrderSelection:
-    """Information criteria over a grid of (p, q); ``best`` is the minimiser."""
+    """Information criteria over a grid of (p, q); ``best`` is the minimiser.
+
+    Attributes
+    ----------
+    orders : list of (int, int)
+        The (p, q) tried.
+    aic, bic : numpy.ndarray
+        Their criteria.
+    criterion : str
+        "aic" or "bic", the one minimised.
+    best : (int, int)
+        The chosen order.
+    model : ArmaModel
+        Its fitted model.
+    """
 
     orders: list[tuple[int, int]]
     aic: np.ndarray
@@ -432,7 +690,13 @@ class OrderSelection:
     model: ArmaModel
 
     def table(self) -> str:
-        """Fixed-format table of the criteria."""
+        """Fixed-format table of the criteria.
+
+        Returns
+        -------
+        str
+            The table.
+        """
         rows = [f"{'(p,q)':>7s} {'AIC':>14s} {'BIC':>14s}"]
         rows += [f"{str(o):>7s} {a:14.2f} {b:14.2f}" for o, a, b in zip(self.orders, self.aic, self.bic)]
         return "\n".join(rows)
@@ -441,8 +705,27 @@ class OrderSelection:
 def select_order(x, max_p: int = 4, max_q: int = 2, criterion: str = "bic") -> OrderSelection:
     """Choose (p, q) by AIC or BIC over 0 <= p <= max_p, 0 <= q <= max_q, p+q >= 1 (Book §1.3.3).
 
-    Every candidate is fitted by :func:`fit_arma` conditioned on the same first
-    max(max_p, 1) samples, so the likelihoods are over the same observations.
+    Every candidate is fitted by :func:`fit_arma` conditioned on the same first max(max_p, 1) samples, so the
+    likelihoods are over the same observations.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    max_p, max_q : int
+        Largest orders tried.
+    criterion : {"aic", "bic"}
+        The criterion minimised.
+
+    Returns
+    -------
+    OrderSelection
+        The criteria and the chosen model.
+
+    Raises
+    ------
+    ValueError
+        If max_p + max_q < 1.
     """
     x = _series(x)
     max_p = check_int(max_p, "max_p", minimum=0)
@@ -465,7 +748,21 @@ def select_order(x, max_p: int = 4, max_q: int = 2, criterion: str = "bic") -> O
 
 @dataclass(frozen=True)
 class LjungBox:
-    """Ljung-Box portmanteau test of residual whiteness."""
+    """Ljung-Box portmanteau test of residual whiteness.
+
+    Attributes
+    ----------
+    lags : int
+        h, the lags summed.
+    statistic : float
+        Q.
+    dof : int
+        h - model_df.
+    p_value : float
+        Its p-value.
+    white : bool
+        Whether whiteness is accepted at the test's level.
+    """
 
     lags: int
     statistic: float
@@ -475,7 +772,29 @@ class LjungBox:
 
 
 def ljung_box(resid, lags: int = 20, model_df: int = 0, alpha: float = 0.05) -> LjungBox:
-    """Q = n(n+2) sum_{k=1}^{h} r_k^2/(n-k), chi-square with h - model_df dof (Book §1.3.3)."""
+    """Q = n(n+2) sum_{k=1}^{h} r_k^2/(n-k), chi-square with h - model_df dof (Book §1.3.3).
+
+    Parameters
+    ----------
+    resid : (n,) array_like
+        Residuals of a fitted model.
+    lags : int
+        h.
+    model_df : int
+        Parameters fitted (p + q), subtracted from the dof.
+    alpha : float
+        Significance level.
+
+    Returns
+    -------
+    LjungBox
+        The test.
+
+    Raises
+    ------
+    ValueError
+        If ``lags`` does not exceed ``model_df``.
+    """
 
     r = _series(resid, "resid")
     lags = check_int(lags, "lags", minimum=1)
@@ -562,7 +881,26 @@ def arma_acf(ar, ma, sigma2: float, nlags: int) -> np.ndarray:
 
 
 def arma_psd(ar, ma, sigma2: float, f, fs: float) -> np.ndarray:
-    """Two-sided PSD of an ARMA model sampled at fs: sigma2/fs |C(e^-iw)|^2/|A(e^-iw)|^2, w = 2 pi f/fs."""
+    """Two-sided PSD of an ARMA model sampled at fs.
+
+    sigma2/fs ``|C(e^-iw)|^2/|A(e^-iw)|^2``, w = 2 pi f/fs.
+
+    Parameters
+    ----------
+    ar, ma : array_like
+        phi and theta coefficients.
+    sigma2 : float
+        Innovation variance.
+    f : array_like
+        Frequencies (Hz).
+    fs : float
+        Sampling rate (Hz).
+
+    Returns
+    -------
+    numpy.ndarray
+        The PSD at ``f`` (unit squared per Hz).
+    """
     fs = check_positive(fs, "fs")
     f = as_array(f, "f")
     z = np.exp(-2j * np.pi * f / fs)
@@ -574,8 +912,28 @@ def arma_psd(ar, ma, sigma2: float, f, fs: float) -> np.ndarray:
 def simulate_arma(ar, ma, sigma2: float, n: int, rng=None, *, burn_in: int = 1000) -> np.ndarray:
     """A sample path of x_t = sum phi_i x_{t-i} + e_t + sum theta_j e_{t-j}, e_t ~ N(0, sigma2) (Book §1.3.2).
 
-    ``burn_in`` samples are drawn first and dropped so that the path starts in the stationary
-    state. ``rng`` is a seed or a ``numpy.random.Generator``.
+    Parameters
+    ----------
+    ar, ma : array_like
+        phi and theta coefficients.
+    sigma2 : float
+        Innovation variance.
+    n : int
+        Samples.
+    rng : numpy.random.Generator or int, optional
+        Source of the innovations.
+    burn_in : int
+        Samples drawn first and dropped, so that the path starts in the stationary state.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) the path.
+
+    Raises
+    ------
+    ValueError
+        If a coefficient is not finite or the AR part is not stationary.
     """
     ar = np.atleast_1d(np.asarray(ar, dtype=float))
     ma = np.atleast_1d(np.asarray(ma, dtype=float))

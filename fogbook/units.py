@@ -123,7 +123,25 @@ def canonical_unit(unit: str, name: str = "unit") -> str:
 
     Aliases (:data:`UNIT_ALIASES`) are matched after lower-casing and removing spaces, so "deg/sec",
     "°/s" and "DPS" are all "deg/s"; "mg", "ug" and "g" are kept as written (case matters for g).
-    An unknown unit is a ``ValueError`` naming ``name`` and the known units.
+
+    Parameters
+    ----------
+    unit : str
+        The unit as written (a file header, a datasheet).
+    name : str, optional
+        Argument name used in error messages (default ``"unit"``).
+
+    Returns
+    -------
+    str
+        A key of :data:`UNITS`.
+
+    Raises
+    ------
+    TypeError
+        If ``unit`` is not a string.
+    ValueError
+        If it is no known unit or alias (the message names ``name`` and the known units).
     """
     if not isinstance(unit, str):
         raise TypeError(f"{name} must be a string such as 'deg/s', got {type(unit).__name__}")
@@ -151,43 +169,146 @@ def _factor(unit: str) -> float:
 def to_si(value, unit: str):
     """Convert ``value`` given in ``unit`` to SI: ``value_SI = value * factor(unit)``.
 
-    ``value`` may be a scalar or array; a float is returned for scalar input.
+    Parameters
+    ----------
+    value : float or array_like
+        The value(s) in ``unit``.
+    unit : str
+        A key of :data:`UNITS` ("deg/h", "ug", ...).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for scalar input, else an array of the same shape.
+
+    Raises
+    ------
+    TypeError
+        If ``unit`` is not a string or ``value`` not numeric.
+    ValueError
+        If ``unit`` is not a key of :data:`UNITS` or ``value`` holds NaN/inf.
     """
     arr = as_array(value, "value") * _factor(unit)
     return float(arr) if arr.ndim == 0 else arr
 
 
 def from_si(value, unit: str):
-    """Convert an SI ``value`` to ``unit``: ``value_unit = value_SI / factor(unit)``."""
+    """Convert an SI ``value`` to ``unit``: ``value_unit = value_SI / factor(unit)``.
+
+    Parameters
+    ----------
+    value : float or array_like
+        The value(s) in SI.
+    unit : str
+        A key of :data:`UNITS` ("deg/h", "ug", ...).
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for scalar input, else an array of the same shape.
+
+    Raises
+    ------
+    TypeError
+        If ``unit`` is not a string or ``value`` not numeric.
+    ValueError
+        If ``unit`` is not a key of :data:`UNITS` or ``value`` holds NaN/inf.
+    """
     arr = as_array(value, "value") / _factor(unit)
     return float(arr) if arr.ndim == 0 else arr
 
 
 def deg_to_rad(x):
-    """Degrees to radians: ``rad = deg * pi/180``."""
+    """Degrees to radians: ``rad = deg * pi/180``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in degrees.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In radians: a float for scalar input, else an array.
+    """
     return to_si(x, "deg")
 
 
 def rad_to_deg(x):
-    """Radians to degrees: ``deg = rad * 180/pi``."""
+    """Radians to degrees: ``deg = rad * 180/pi``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in radians.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In degrees: a float for scalar input, else an array.
+    """
     return from_si(x, "deg")
 
 
 def arcsec_to_rad(x):
-    """Arc-seconds to radians: ``rad = arcsec * pi/(180*3600)``."""
+    """Arc-seconds to radians: ``rad = arcsec * pi/(180*3600)``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in arc-seconds.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In radians: a float for scalar input, else an array.
+    """
     return to_si(x, "arcsec")
 
 
 def rad_to_arcsec(x):
-    """Radians to arc-seconds: ``arcsec = rad * 180*3600/pi``."""
+    """Radians to arc-seconds: ``arcsec = rad * 180*3600/pi``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in radians.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In arc-seconds: a float for scalar input, else an array.
+    """
     return from_si(x, "arcsec")
 
 
 def dph_to_rps(x):
-    """Degrees per hour to rad/s: ``rad/s = deg/h * pi/(180*3600)``."""
+    """Degrees per hour to rad/s: ``rad/s = deg/h * pi/(180*3600)``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in deg/h.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In rad/s: a float for scalar input, else an array.
+    """
     return to_si(x, "deg/h")
 
 
 def rps_to_dph(x):
-    """rad/s to degrees per hour: ``deg/h = rad/s * 180*3600/pi``."""
+    """rad/s to degrees per hour: ``deg/h = rad/s * 180*3600/pi``.
+
+    Parameters
+    ----------
+    x : float or array_like
+        The value(s) in rad/s.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        In deg/h: a float for scalar input, else an array.
+    """
     return from_si(x, "deg/h")

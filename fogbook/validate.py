@@ -26,7 +26,25 @@ __all__ = [
 
 
 def check_finite(arr: np.ndarray, name: str) -> np.ndarray:
-    """Raise ``ValueError`` if ``arr`` holds NaN or inf; return it unchanged."""
+    """Check that an array holds no NaN or inf.
+
+    Parameters
+    ----------
+    arr : numpy.ndarray
+        The array to check.
+    name : str
+        Argument name used in the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``arr`` unchanged.
+
+    Raises
+    ------
+    ValueError
+        If ``arr`` holds NaN or inf (the message counts them).
+    """
     if not np.isfinite(arr).all():
         bad = np.size(arr) - np.count_nonzero(np.isfinite(arr))
         raise ValueError(f"{name} must be finite; it holds {bad} NaN or inf value(s)")
@@ -60,6 +78,20 @@ def as_array(
         Minimum length of the first axis.
     finite : bool
         Reject NaN and inf (default).
+    dtype : numpy dtype, optional
+        The array's dtype (default float); complex input is refused unless ``dtype`` is complex.
+
+    Returns
+    -------
+    numpy.ndarray
+        The checked array (no copy when ``x`` already is one of ``dtype``).
+
+    Raises
+    ------
+    TypeError
+        If ``x`` is None, text, complex for a real ``dtype``, or not numeric.
+    ValueError
+        If its dimensions, trailing shape or length are not the ones asked for, or it holds NaN/inf.
     """
     if isinstance(x, (str, bytes)) or x is None:
         raise TypeError(f"{name} must be numeric array-like, got {type(x).__name__}")
@@ -97,7 +129,22 @@ def as_array(
 
 
 def as_vectors(x, name: str, size: int = 3) -> np.ndarray:
-    """Return ``x`` as a float array of shape ``(..., size)``, finite."""
+    """Return ``x`` as a finite float array of shape ``(..., size)``.
+
+    Parameters
+    ----------
+    x : array_like
+        One vector or a stack of vectors.
+    name : str
+        Argument name used in error messages.
+    size : int, optional
+        The length of each vector (default 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(..., size)``, float.
+    """
     return as_array(x, name, shape=(size,))
 
 
@@ -114,7 +161,27 @@ def _scalar(value, name: str) -> float:
 
 
 def check_positive(value, name: str) -> float:
-    """Return ``value`` as float; raise unless it is a finite number > 0."""
+    """Return ``value`` as a float after checking it is a finite real number > 0.
+
+    Parameters
+    ----------
+    value : float
+        The number given by the caller (a real scalar, not a bool).
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real scalar.
+    ValueError
+        If it is NaN, inf or not > 0.
+    """
     v = _scalar(value, name)
     if v <= 0:
         raise ValueError(f"{name} must be > 0, got {v}")
@@ -122,7 +189,27 @@ def check_positive(value, name: str) -> float:
 
 
 def check_nonnegative(value, name: str) -> float:
-    """Return ``value`` as float; raise unless it is a finite number >= 0."""
+    """Return ``value`` as a float after checking it is a finite real number >= 0.
+
+    Parameters
+    ----------
+    value : float
+        The number given by the caller (a real scalar, not a bool).
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real scalar.
+    ValueError
+        If it is NaN, inf or not >= 0.
+    """
     v = _scalar(value, name)
     if v < 0:
         raise ValueError(f"{name} must be >= 0, got {v}")
@@ -130,7 +217,31 @@ def check_nonnegative(value, name: str) -> float:
 
 
 def check_in_range(value, name: str, lo: float, hi: float, *, inclusive: bool = True) -> float:
-    """Return ``value`` as float; raise unless ``lo <= value <= hi`` (or strict)."""
+    """Return ``value`` as a float after checking ``lo <= value <= hi`` (or strict).
+
+    Parameters
+    ----------
+    value : float
+        The number given by the caller.
+    name : str
+        Argument name used in error messages.
+    lo, hi : float
+        The bounds.
+    inclusive : bool, optional
+        Whether the bounds themselves are allowed (default True).
+
+    Returns
+    -------
+    float
+        ``value``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real scalar.
+    ValueError
+        If it is not finite or outside the range.
+    """
     v = _scalar(value, name)
     ok = lo <= v <= hi if inclusive else lo < v < hi
     if not ok:
@@ -140,7 +251,29 @@ def check_in_range(value, name: str, lo: float, hi: float, *, inclusive: bool = 
 
 
 def check_int(value, name: str, *, minimum: int | None = None) -> int:
-    """Return ``value`` as int; raise unless it is an integer (>= ``minimum``)."""
+    """Return ``value`` as an int after checking it is an integer (>= ``minimum``).
+
+    Parameters
+    ----------
+    value : int
+        The number given by the caller (an integral type, not a bool).
+    name : str
+        Argument name used in error messages.
+    minimum : int, optional
+        The smallest value allowed.
+
+    Returns
+    -------
+    int
+        ``value``.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not an integer.
+    ValueError
+        If it is below ``minimum``.
+    """
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
     v = int(value)
@@ -150,7 +283,27 @@ def check_int(value, name: str, *, minimum: int | None = None) -> int:
 
 
 def check_choice(value, name: str, choices: Sequence[str]) -> str:
-    """Raise ``ValueError`` unless ``value`` is one of ``choices``."""
+    """Check that ``value`` is one of ``choices``.
+
+    Parameters
+    ----------
+    value : str
+        The value given by the caller.
+    name : str
+        Argument name used in the error message.
+    choices : sequence of str
+        The allowed values.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Raises
+    ------
+    ValueError
+        If ``value`` is not among ``choices`` (the message lists them).
+    """
     if value not in choices:
         raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
     return value
@@ -159,7 +312,24 @@ def check_choice(value, name: str, choices: Sequence[str]) -> str:
 def sample_interval(fs=None, dt=None, *, name_fs: str = "fs", name_dt: str = "dt") -> float:
     """Return the sample interval in seconds from exactly one of ``fs`` (Hz) or ``dt`` (s).
 
-    Raises ``ValueError`` if both or neither are given, or the given one is not > 0.
+    Parameters
+    ----------
+    fs : float, optional
+        Sampling rate, Hz.
+    dt : float, optional
+        Sample interval, s.
+    name_fs, name_dt : str, optional
+        The caller's names of the two arguments, for the error messages.
+
+    Returns
+    -------
+    float
+        The sample interval, s.
+
+    Raises
+    ------
+    ValueError
+        If both or neither are given, or the given one is not > 0.
     """
     if (fs is None) == (dt is None):
         raise ValueError(f"give exactly one of {name_fs} (sampling rate, Hz) or {name_dt} (sample interval, s)")

@@ -29,7 +29,7 @@ FIXTURE = Path(__file__).resolve().parent / "fixtures" / "badpkg"
 LAYERS = ("core", "algorithms", "sim", "studies", "viz", "book")
 CORE = {"units", "rotation", "earth", "validate", "records", "recordcheck", "data", "exact_motion", "_random",
         "__init__",
-        "__main__", "_extras", "_textread", "formats"}
+        "__main__", "_extras", "_textread", "formats", "_deprecation", "language"}
 #: modules that may import fogbook modules inside a function (marked ``# lazy:``): the command line loads
 #: each sub-command's module only once its arguments are parsed, so `fogbook --help` starts at once
 ENTRY_POINTS = {"book.cli"}

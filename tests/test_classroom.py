@@ -12,6 +12,11 @@ from pathlib import Path
 
 import pytest
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    from pip._vendor import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -33,12 +38,14 @@ def test_venv_python_per_platform(tmp_path):
 
 def test_commands_of_both_jobs(tmp_path):
     py = tmp_path / "python"
-    assert run.command("test", ["-k", "x"], py) == [str(py), "-m", "pytest", "-n", "2", "--dist", "loadscope", "-k", "x"]
+    assert run.command("test", ["-k", "x"], py) == [str(py), "-m", "pytest", "-n", "2", "-k", "x"]
     assert run.command("reproduce", ["--only", "02"], py) == [str(py), "-m", "fogbook", "reproduce", "--only", "02"]
-    # no selection: everything but the browser tests on two workers, then the browser tests alone
+    # no selection: everything but the browser and wheel tests on two workers, the browser tests alone,
+    # then the built wheel on its own (it runs the library tests on two workers of its own)
     assert run.commands("test", [], py) == [
-        [str(py), "-m", "pytest", "-n", "2", "--dist", "loadscope", "-m", "not browser"],
-        [str(py), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"]]
+        [str(py), "-m", "pytest", "-n", "2", "-m", "not browser and not wheel", "--library-tests-in-wheel"],
+        [str(py), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"],
+        [str(py), "-m", "pytest", "-p", "no:xdist", "-m", "wheel", "tests/test_wheel.py"]]
     assert run.commands("test", ["-k", "x"], py) == [run.command("test", ["-k", "x"], py)]
     assert run.commands("reproduce", [], py) == [run.command("reproduce", [], py)]
     with pytest.raises(ValueError, match="job must be"):
@@ -125,8 +132,6 @@ def test_run_py_reproduce_job_end_to_end(tmp_path):
 
 # ---------------------------------------------------------------- offline wheelhouse
 def test_wheelhouse_list_is_pyprojects():
-    import tomllib
-
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     reqs = wheelhouse.requirements(("test",))
     assert set(reqs) == set(project["dependencies"]) | set(project["optional-dependencies"]["test"])
@@ -155,8 +160,6 @@ def _name(req):
 
 
 def test_environment_yml_holds_every_dependency():
-    import tomllib
-
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     text = (ROOT / "environment.yml").read_text()
     listed = {_name(m) for m in re.findall(r"^\s*-\s+([A-Za-z][\w.-]*[^\n]*)$", text, re.M)}

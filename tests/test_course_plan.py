@@ -4,7 +4,9 @@ Each notebook states its length ("**Time.** Two 90-minute sessions …") and wha
 ("**Prerequisites.** … notebook 06 …"). The plan's table has one row per lesson with its length in
 sessions; these tests check that a notebook's rows add up to its stated time, that each week holds its two
 sessions, that every chapter notebook is in the plan, and that every lesson comes after the notebooks its
-Prerequisites line names (a prerequisite named "for §x.y" only before the lesson that teaches §x.y).
+Prerequisites line names (a prerequisite named "for §x.y" only before the lesson that teaches §x.y); that the
+weeks the plan's heading names hold exactly the sessions the notebooks state; and that the grading paragraph's
+counts of autograded and written points are those of the exercise notebooks (fogbook.book.exercises).
 """
 from __future__ import annotations
 
@@ -22,8 +24,9 @@ _WORDS = {"one": 1.0, "two": 2.0, "three": 3.0, "four": 4.0}
 
 
 def _key(name: str) -> str:
-    """'06b-INS-Error-Model-and-GNSS.ipynb' -> '06b'."""
-    return name.split("-", 1)[0]
+    """'06b-INS-Error-Model-and-GNSS.ipynb' -> '06b'; 'Appendix-B-Your-Own-Gyro-Data.ipynb' -> 'Appendix-B'."""
+    parts = name.split("-")
+    return "-".join(parts[:2]) if parts[0] == "Appendix" else parts[0]
 
 
 def _opening(path: Path) -> str:
@@ -74,10 +77,17 @@ def prerequisites(text: str) -> tuple[set[str], dict[str, set[str]]]:
     return whole, dict(scoped)
 
 
+def plan_weeks() -> int:
+    """The number of weeks the plan's heading names ("## The 15 weeks")."""
+    m = re.search(r"^## The (\d+) weeks", PLAN.read_text(encoding="utf-8"), re.MULTILINE)
+    assert m, "COURSE.md has no '## The N weeks' heading"
+    return int(m.group(1))
+
+
 def plan_rows() -> list[dict]:
     """The lesson rows of the plan's table, in order."""
     text = PLAN.read_text(encoding="utf-8")
-    body = text[text.index("## The 14 weeks"):]
+    body = text[text.index(f"## The {plan_weeks()} weeks"):]
     rows = []
     for line in body.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
@@ -92,6 +102,11 @@ def plan_rows() -> list[dict]:
 
 def _chapter_notebooks() -> dict[str, Path]:
     return {_key(p.name): p for p in sorted(NOTEBOOKS.glob("[0-9][0-9]*.ipynb"))}
+
+
+def _plan_notebooks() -> dict[str, Path]:
+    """The notebooks a plan row may teach: the chapter notebooks and the appendices (each states its time)."""
+    return {**_chapter_notebooks(), **{_key(p.name): p for p in sorted(NOTEBOOKS.glob("Appendix-*.ipynb"))}}
 
 
 def test_prerequisite_parser():
@@ -115,7 +130,7 @@ def test_plan_links_existing_notebooks_and_holds_every_chapter_notebook():
 def test_each_week_holds_two_sessions_and_weeks_are_in_order():
     rows = plan_rows()
     weeks = [r["week"] for r in rows]
-    assert weeks == sorted(weeks) and set(weeks) == set(range(1, 15))
+    assert weeks == sorted(weeks) and set(weeks) == set(range(1, plan_weeks() + 1))
     per_week: dict[int, float] = defaultdict(float)
     for r in rows:
         per_week[r["week"]] += r["sessions"]
@@ -127,15 +142,66 @@ def test_each_notebooks_lessons_add_up_to_its_stated_time():
     given: dict[str, float] = defaultdict(float)
     for r in plan_rows():
         given[r["nb"]] += r["sessions"]
-    notebooks = _chapter_notebooks()
+    notebooks = _plan_notebooks()
     wrong = {nb: (s, stated_sessions(_opening(notebooks[nb]))) for nb, s in given.items()
              if abs(s - stated_sessions(_opening(notebooks[nb]))) > 1e-9}
     assert not wrong, f"notebook: (sessions in COURSE.md, stated in the notebook): {wrong}"
 
 
+def test_the_weeks_add_up_to_the_notebooks_stated_times():
+    """The plan's weeks hold, two sessions each, exactly the sessions its notebooks state (every chapter
+    notebook and the appendices it schedules), and the sentence giving that total says so."""
+    notebooks = _plan_notebooks()
+    scheduled = {r["nb"] for r in plan_rows()}
+    stated = sum(stated_sessions(_opening(notebooks[nb])) for nb in scheduled)
+    assert stated == pytest.approx(SESSIONS_PER_WEEK * plan_weeks(), abs=1e-9)
+    chapters = sum(stated_sessions(_opening(p)) for p in _chapter_notebooks().values())
+    text = " ".join(PLAN.read_text(encoding="utf-8").split())
+    m = re.search(r"holds exactly the (\d+) sessions the notebooks state \((\d+) for the chapter notebooks", text)
+    assert m, "COURSE.md's sentence 'holds exactly the N sessions the notebooks state (M for the chapter notebooks'"
+    assert (int(m.group(1)), int(m.group(2))) == (round(stated), round(chapters))
+    assert re.search(rf"A one-semester course \({plan_weeks()} weeks, two 90-minute sessions a week\)", text)
+
+
+def test_grading_paragraph_counts_the_points_of_the_exercise_notebooks():
+    """'N of the M points are autograded (one per answer, A answers) and W are written (two per written answer
+    or derivation, C cells), so ... about X of the 30 % comes from the hidden tests and Y % from hand marking':
+    recounted here. The autograded points are those of each exercise's check cell (one per entry of
+    EXERCISES, found by its check("<id>", <answer>) call); the written ones those of the graded markdown cells."""
+    from fogbook.book import coursedir
+    from fogbook.book import exercises as ex
+
+    auto = written = n_written = 0
+    checked = []
+    for sheet in ex.SHEETS.values():
+        nb = json.loads((NOTEBOOKS / "exercises" / f"{sheet.notebook}.ipynb").read_text(encoding="utf-8"))
+        for cell in nb["cells"]:
+            meta = cell["metadata"].get("nbgrader", {})
+            if not meta.get("grade"):
+                continue
+            if cell["cell_type"] == "markdown":
+                written += meta["points"]
+                n_written += 1
+                assert meta["points"] == 2, meta["grade_id"]
+                continue
+            calls = coursedir.CHECK_CALL.findall("".join(cell["source"]))
+            assert len(calls) == 1, (sheet.id, meta["grade_id"])
+            checked.append(calls[0][0])
+            auto += meta["points"]
+    assert sorted(checked) == sorted(ex.EXERCISES)                   # one autograded cell per exercise
+    text = " ".join(PLAN.read_text(encoding="utf-8").split())
+    m = re.search(r"(\d+) of the (\d+) points are autograded \(one per answer, (\d+) answers\) and (\d+) are "
+                  r"written \(two per written answer or derivation, (\d+) cells\), so with these points about "
+                  r"(\d+) of the 30 % comes from the hidden tests and (\d+) % from hand marking", text)
+    assert m, "COURSE.md's grading paragraph"
+    share = 30 * auto / (auto + written)
+    assert tuple(int(g) for g in m.groups()) == (auto, auto + written, len(ex.EXERCISES), written, n_written,
+                                                 round(share), round(30 - share))
+
+
 def test_every_lesson_comes_after_its_prerequisites():
     rows = plan_rows()
-    notebooks = _chapter_notebooks()
+    notebooks = _plan_notebooks()
     first = {}
     last = {}
     for i, r in enumerate(rows):

@@ -95,6 +95,21 @@ def test_crossover_time():
     assert key("ch2.crossover-time") == pytest.approx(900.0, rel=1e-12, abs=0)
 
 
+def _static_error_matrix(lat):
+    """F (7x7) of the static ENU phi-angle error equations written out in _static_ins_covariance."""
+    R_M, R_N = radii(lat)
+    g, s, c = somigliana(lat), math.sin(lat), math.cos(lat)
+    F = np.zeros((7, 7))
+    F[0, 1], F[0, 2], F[0, 4] = W_IE * s, -W_IE * c, -1 / R_M
+    F[1, 0], F[1, 3], F[1, 5] = -W_IE * s, 1 / R_N, -W_IE * s
+    F[2, 0], F[2, 3], F[2, 5] = W_IE * c, math.tan(lat) / R_N, W_IE * c
+    F[3, 1], F[3, 4] = -g, 2 * W_IE * s
+    F[4, 0], F[4, 3] = g, -2 * W_IE * s
+    F[5, 4] = 1 / R_M
+    F[6, 3] = 1 / (R_N * c)
+    return F
+
+
 def _static_ins_covariance(lat, t):
     """Covariance (per unit N^2) at t of the static ENU phi-angle error model driven by white gyro noise,
     by Van Loan's matrix exponential. States [phi_E, phi_N, phi_U, dv_E, dv_N, dL, dlambda]; the
@@ -106,21 +121,13 @@ def _static_ins_covariance(lat, t):
         dL'    =  dv_N/R_M,                    dlambda' = dv_E/(R_N cosL)
     P(t) = int_0^t e^{F u} G G' e^{F' u} du = B22' B12 with expm([[-F, GG'], [0, F']] t) = [[., B12], [0, B22]]."""
     R_M, R_N = radii(lat)
-    g, s, c = somigliana(lat), math.sin(lat), math.cos(lat)
-    F = np.zeros((7, 7))
-    F[0, 1], F[0, 2], F[0, 4] = W_IE * s, -W_IE * c, -1 / R_M
-    F[1, 0], F[1, 3], F[1, 5] = -W_IE * s, 1 / R_N, -W_IE * s
-    F[2, 0], F[2, 3], F[2, 5] = W_IE * c, math.tan(lat) / R_N, W_IE * c
-    F[3, 1], F[3, 4] = -g, 2 * W_IE * s
-    F[4, 0], F[4, 3] = g, -2 * W_IE * s
-    F[5, 4] = 1 / R_M
-    F[6, 3] = 1 / (R_N * c)
+    F = _static_error_matrix(lat)
     G = np.zeros((7, 3))
     G[:3] = -np.eye(3)
     Z = np.zeros((7, 7))
     E = expm(np.block([[-F, G @ G.T], [Z, F.T]]) * t)
     P = E[7:, 7:].T @ E[:7, 7:]
-    pos_e, pos_n = R_N * c, R_M                                   # m per rad of dlambda, dL
+    pos_e, pos_n = R_N * math.cos(lat), R_M                         # m per rad of dlambda, dL
     return P, pos_e, pos_n
 
 
@@ -142,6 +149,102 @@ def test_required_arw_for_one_nautical_mile():
     P, pe, pn = _static_ins_covariance(45 * DEG, HOUR)
     worked = 1852.0 / math.sqrt(pe**2 * P[6, 6] + pn**2 * P[5, 5])
     assert key("ch2.required-arw-1nmi") == pytest.approx(worked, rel=1e-7, abs=0)
+
+
+def _schuler_integral(omega, t):
+    """I(t) = int_0^t (1 - cos omega u)^2 du = 3t/2 - 2 sin(omega t)/omega + sin(2 omega t)/(4 omega)."""
+    return 1.5 * t - 2 * math.sin(omega * t) / omega + math.sin(2 * omega * t) / (4 * omega)
+
+
+def _hand_heading_sigma(lat, t, N):
+    """Exercise 2.3's hand result (Earth-rate terms dropped): sigma_psi = N sqrt(t + tan^2 L I_N(t))."""
+    R_M, R_N = radii(lat)
+    return N * math.sqrt(t + math.tan(lat) ** 2 * _schuler_integral(math.sqrt(somigliana(lat) / R_N), t))
+
+
+def _hand_required_arw(lat, t, radial):
+    """Exercise 2.4's hand result: N_max = r / sqrt(R_N^2 I_N + R_M^2 I_M), each channel at its own Schuler rate."""
+    R_M, R_N = radii(lat)
+    g = somigliana(lat)
+    return radial / math.sqrt(R_N**2 * _schuler_integral(math.sqrt(g / R_N), t)
+                              + R_M**2 * _schuler_integral(math.sqrt(g / R_M), t))
+
+
+#: the inputs a graded course draws for exercises 2.3 and 2.4 span these (fogbook.book.exercises._ch2_draw)
+DRAW_LATS_2 = [20 * DEG, 35 * DEG, 45 * DEG, 55 * DEG, 65 * DEG]
+DRAW_HOURS_2 = [0.5, 1.0, 2.0]
+
+
+def test_static_heading_hand_result_is_within_half_a_percent_of_the_full_model():
+    """The hand result of exercise 2.3 drops the Earth-rate terms; the question says they move the answer
+    by under 0.5 % over two hours. Checked here against the Van Loan solution of the full equations
+    over the latitudes and times a graded course draws, and on the self-study key: 0.5 % is that printed
+    bound, which leaves the checker's 3 % tolerance 2.5 % for a student's rounding, so the model solution
+    (the hand result) is right in every course."""
+    N = 0.01 * DEG / 60.0
+    for lat in DRAW_LATS_2:
+        for hours in DRAW_HOURS_2:
+            P, _, _ = _static_ins_covariance(lat, hours * HOUR)
+            full = N * math.sqrt(P[2, 2])
+            assert _hand_heading_sigma(lat, hours * HOUR, N) == pytest.approx(full, rel=5e-3, abs=0), (lat, hours)
+    assert key("ch2.static-heading-1h") == pytest.approx(_hand_heading_sigma(45 * DEG, HOUR, N), rel=5e-3, abs=0)
+
+
+def test_required_arw_hand_result_is_within_half_a_percent_of_the_full_model():
+    """Exercise 2.4's hand result against the Van Loan solution, as above (bound 0.5 %, the question's).
+    The radial (DRMS) convention: the per-axis reading, N for sigma_E = 1852 m alone, is larger by about
+    sqrt(2) and is judged wrong by the checker."""
+    for lat in DRAW_LATS_2:
+        for hours in DRAW_HOURS_2:
+            P, pe, pn = _static_ins_covariance(lat, hours * HOUR)
+            full = 1852.0 / math.sqrt(pe**2 * P[6, 6] + pn**2 * P[5, 5])
+            assert _hand_required_arw(lat, hours * HOUR, 1852.0) == pytest.approx(full, rel=5e-3, abs=0), (lat, hours)
+    hand = _hand_required_arw(45 * DEG, HOUR, 1852.0)
+    assert key("ch2.required-arw-1nmi") == pytest.approx(hand, rel=5e-3, abs=0)
+    P, pe, _ = _static_ins_covariance(45 * DEG, HOUR)
+    per_axis = 1852.0 / (pe * math.sqrt(P[6, 6]))
+    assert per_axis / hand == pytest.approx(math.sqrt(2), rel=0.02, abs=0)
+    assert ex.check("ch2.required-arw-1nmi", per_axis).status == "wrong"
+
+
+# ----------------------------------------------------------------------------- chapter 0 (06b): a bias as a position error
+def _bias_latitude_sigma(lat, t, sigma_eps):
+    """1 sigma of dlat at t from a random-constant east gyro bias of 1 sigma ``sigma_eps``, by covariance
+    propagation as notebook 06b does: the bias is an eighth state (eps' = 0, driving phi_E' by -eps) of the
+    static 7-state model of _static_ins_covariance's equations (Earth rate kept), P(t) = Phi P0 Phi' with
+    Phi = expm(F t) (scipy's Pade solver, not the library's Taylor series) and P0 = sigma_eps^2 on the bias."""
+    F = np.zeros((8, 8))
+    F[:7, :7] = _static_error_matrix(lat)
+    F[0, 7] = -1.0                                                # phi_E' = ... - eps_E
+    Phi = expm(F * t)
+    P0 = np.zeros((8, 8))
+    P0[7, 7] = sigma_eps**2
+    return math.sqrt((Phi @ P0 @ Phi.T)[5, 5])
+
+
+def _hand_bias_latitude(lat, t, sigma_eps):
+    """Exercise 0.4's hand result (Earth rate dropped): sigma_eps (t - sin(w t)/w), w = sqrt(g/R_M)."""
+    w = math.sqrt(somigliana(lat) / radii(lat)[0])
+    return sigma_eps * (t - math.sin(w * t) / w)
+
+
+def test_bias_latitude_error_by_covariance_propagation_and_by_hand():
+    """Key of exercise 0.4 (34 deg N, 0.01 deg/h, 1 h: 0.723 arcmin) against the covariance run above: 1e-7
+    (both exact solutions of the same linear model, by two matrix exponentials; the constants are typed
+    here). The hand result drops the Earth-rate terms; the question says they move it by under 2 % within
+    an hour: checked over the latitudes and times a graded course draws (20-65 deg, 0.5-1 h). That leaves
+    the checker's 3 % tolerance 1 % for rounding, so the model solution is right in every course. The
+    growth rate R_M sigma_eps over whole Schuler periods is the '0.6 nmi/h for 0.01 deg/h' of the written
+    answer."""
+    eps = 0.01 * DEG / HOUR
+    worked = _bias_latitude_sigma(34 * DEG, HOUR, eps)
+    assert key("ch0.bias-latitude-error") == pytest.approx(worked, rel=1e-7, abs=0)
+    assert worked / (DEG / 60) == pytest.approx(0.723, abs=5e-4)
+    for lat in (20 * DEG, 34 * DEG, 45 * DEG, 55 * DEG, 65 * DEG):
+        for hours in (0.5, 0.75, 1.0):
+            full = _bias_latitude_sigma(lat, hours * HOUR, eps)
+            assert _hand_bias_latitude(lat, hours * HOUR, eps) == pytest.approx(full, rel=0.02, abs=0), (lat, hours)
+    assert radii(34 * DEG)[0] * eps * HOUR / 1852.0 == pytest.approx(0.6, abs=0.005)
 
 
 # ----------------------------------------------------------------------------- chapter 4: coning
@@ -297,6 +400,52 @@ def test_optimal_dwell_by_hand():
     worked = math.sqrt(3) * (0.005 / 60) / (0.3 / 3600 / 60)
     assert worked == pytest.approx(60 * math.sqrt(3), rel=1e-12, abs=0)
     assert key("ch7.optimal-dwell") == pytest.approx(worked, rel=10 ** (4 / 4000) - 1, abs=0)
+
+
+def _heading_two_gyros(m, positions):
+    """Least-squares heading of two gyros (axes alpha = 0, 90 deg in the table plane) from their readings
+    m (..., P, 2), m_jk = A cos(phi_j + alpha_k) + B sin(phi_j + alpha_k) + b_k, A = W_N sin psi,
+    B = W_N cos psi: psi = atan2(A, B). Written here from the reading model, not the library."""
+    alpha = np.array([0.0, math.pi / 2])
+    P = len(positions)
+    rows = []
+    for j, phi in enumerate(positions):
+        for k, a in enumerate(alpha):
+            rows.append([math.cos(phi + a), math.sin(phi + a), float(k == 0), float(k == 1)])
+    sol = np.asarray(m).reshape(*np.shape(m)[:-2], 2 * P) @ np.linalg.pinv(np.array(rows)).T
+    return np.arctan2(sol[..., 0], sol[..., 1])
+
+
+def _readings_two_gyros(psi, stops, lat, bias=(0.3e-6, -0.2e-6)):
+    """Exact readings W_N sin(psi + stop_j + alpha_k) + b_k of the two gyros with the table at ``stops``."""
+    om_n = W_IE * math.cos(lat)
+    stops = np.asarray(stops)[..., :, None]
+    return om_n * np.sin(psi + stops + np.array([0.0, math.pi / 2])) + np.array(bias)
+
+
+def test_index_noise_weights_by_hand_and_by_monte_carlo():
+    """Exercise 7.4: the weights c_j = d psi_hat / d delta phi_j of the least-squares estimator written
+    above, by central differences (step 1e-6 rad: truncation (1e-6)^2, rounding 1e-16/1e-6 = 1e-10
+    relative), are 1/P to 1e-6 for every P a course draws (3, 5, 6, 8, 12) and two headings: they sum to 1
+    and |c|^2 = 1/P. The key (6 positions, 10 arcsec) is sigma/sqrt(6) = 4.082 arcsec to 1e-9. A Monte
+    Carlo of 20,000 tables with random index errors (seed 7) gives the same spread within 3 %: the
+    sample sigma's own 1 sigma is 1/sqrt(2 x 20,000) = 0.5 %, so 3 % is six of them."""
+    lat = 34.246 * DEG
+    for P in (3, 5, 6, 8, 12):
+        pos = 2 * math.pi * np.arange(P) / P
+        for psi in (37 * DEG, 200 * DEG):
+            h = 1e-6
+            c = [(_heading_two_gyros(_readings_two_gyros(psi, pos + h * np.eye(P)[j], lat), pos)
+                  - _heading_two_gyros(_readings_two_gyros(psi, pos - h * np.eye(P)[j], lat), pos)) / (2 * h)
+                 for j in range(P)]
+            np.testing.assert_allclose(c, 1 / P, rtol=1e-6, atol=0)
+    sigma = 10.0 * DEG / 3600
+    hand = sigma / math.sqrt(6)
+    assert key("ch7.index-noise") == pytest.approx(hand, rel=1e-9, abs=0)
+    pos = 2 * math.pi * np.arange(6) / 6
+    stops = pos + sigma * np.random.default_rng(7).standard_normal((20_000, 6))
+    err = _heading_two_gyros(_readings_two_gyros(37 * DEG, stops, lat), pos) - 37 * DEG
+    assert err.std() == pytest.approx(hand, rel=0.03, abs=0)
 
 
 # ----------------------------------------------------------------------------- chapter 5: dynamic self-alignment

@@ -3,11 +3,15 @@ per-notebook links of notebooks/README.md, and environment.md's hub instructions
 import importlib.util
 import re
 import shlex
-import tomllib
 from pathlib import Path
 from urllib.parse import parse_qs, urlparse
 
 import pytest
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    from pip._vendor import tomli as tomllib
 
 yaml = pytest.importorskip("yaml")
 ROOT = Path(__file__).resolve().parent.parent

@@ -75,7 +75,7 @@ def table(repo: str = DEFAULT_REPO, hub: str = DEFAULT_HUB, branch: str = "main"
 def readme(repo: str = DEFAULT_REPO, hub: str = DEFAULT_HUB, branch: str = "main") -> str:
     return f"""# The notebooks · 笔记本
 
-One notebook per topic, in the book's order; `COURSE.md` is the 14-week plan. To run them with no local
+One notebook per topic, in the book's order; `COURSE.md` is the 15-week plan. To run them with no local
 Python, use a badge below (links written by `python tools/hub_links.py --repo {repo} --hub {hub}`; run it
 with your fork's address and your hub). Set-up on your own machine, a lab or a hub: `../environment.md`.
 

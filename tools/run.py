@@ -2,7 +2,8 @@
 
     python tools/run.py reproduce [--only NAME]   execute every notebook headless into build/
     python tools/run.py test [pytest args]        unit tests + every notebook through nbval, then the
-                                                  real-browser tests alone (without args)
+                                                  real-browser tests alone, then the built wheel
+                                                  installed on its own (without args)
 
 Each creates (once) and reuses a virtual environment in ``.venv`` and installs fogbook into it
 (editable, with the ``notebooks`` and ``test`` extras, plus any named in ``FOGBOOK_EXTRAS``, e.g.
@@ -92,18 +93,22 @@ def command(job: str, args: list[str], python: Path) -> list[str]:
     if job == "reproduce":
         return [str(python), "-m", "fogbook", "reproduce", *args]
     if job == "test":
-        return [str(python), "-m", "pytest", "-n", "2", "--dist", "loadscope", *args]
+        return [str(python), "-m", "pytest", "-n", "2", *args]      # --dist loadscope: in pyproject addopts
     raise ValueError(f"job must be 'reproduce' or 'test', got {job!r}")
 
 
 def commands(job: str, args: list[str], python: Path) -> list[list[str]]:
     """The command lines ``job`` runs, in order. ``test`` without arguments runs everything but the
     real-browser tests on two workers, then ``tests/browser`` alone: the slider latencies those tests
-    record are then measured on a quiet machine, not beside a second pytest worker. With arguments
-    (a selection) it is the one command :func:`command` gives."""
+    record are then measured on a quiet machine, not beside a second pytest worker; then the built
+    package on its own (``tests/test_wheel.py``: sdist and wheel built, the wheel installed in a fresh
+    environment without the checkout, the library tests run against it on two workers of its own: the
+    first stage leaves them out, ``--library-tests-in-wheel``, so each runs once, against the package).
+    With arguments (a selection) it is the one command :func:`command` gives."""
     if job == "test" and not args:
-        return [command("test", ["-m", "not browser"], python),
-                [str(python), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"]]
+        return [command("test", ["-m", "not browser and not wheel", "--library-tests-in-wheel"], python),
+                [str(python), "-m", "pytest", "-p", "no:xdist", "-m", "browser", "tests/browser"],
+                [str(python), "-m", "pytest", "-p", "no:xdist", "-m", "wheel", "tests/test_wheel.py"]]
     return [command(job, args, python)]
 
 

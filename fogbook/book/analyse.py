@@ -47,7 +47,41 @@ _FORMATS = ("auto", "psins", "text", "npy", "raw", "mat", "rosbag")
 
 @dataclass(frozen=True)
 class AnalyseOptions:
-    """What ``fogbook analyse`` was asked (see :func:`analyse_file`)."""
+    """What ``fogbook analyse`` was asked (see :func:`analyse_file`); each field is the option of the same name.
+
+    Attributes
+    ----------
+    fmt : str
+        Input format: "auto" (detect), "psins", "text", "npy", "raw", "mat" or "rosbag" (``--format``).
+    fs : float or None
+        Sampling rate (Hz) of a table of samples; None takes it from the time column.
+    units : tuple of str
+        Units of the data columns: one for all, one per column, per kind ("gyro=deg/s") or per column name.
+    columns : tuple of str or None
+        Columns to analyse (names or numbers); None analyses every data column.
+    delimiter : str or None
+        Column separator of a text table; "auto" or None detects it from the first data line.
+    overlapping : bool
+        Overlapping Allan estimator (False: non-overlapping).
+    raw_columns : int or None
+        Number of columns of a raw binary file.
+    raw_dtype : str
+        Value type of a raw binary file (numpy dtype name).
+    figures : bool
+        Write the figures beside the JSON.
+    decimal : str
+        Decimal mark of a text table, "." or ",".
+    time : str or None
+        The time column: "auto" (a named or regularly increasing first column), a column, or "none".
+    strict : bool
+        Refuse a record the record check finds a problem in, instead of analysing around it.
+    check : bool
+        Run the record check (gaps, knocks, saturation, steps) before the analysis.
+    ranges : tuple of str
+        Output ranges of the sensors in their units ("gyro=300"); samples at them are saturation.
+    topic : str or None
+        The ``sensor_msgs/Imu`` topic of a ROS bag; None takes its only IMU topic.
+    """
 
     fmt: str = "auto"
     fs: float | None = None
@@ -67,7 +101,15 @@ class AnalyseOptions:
 
 
 class Progress:
-    """A one-line progress bar on a stream (stderr), for long records; silent when ``enabled`` is False."""
+    """A one-line progress bar on a stream (stderr), for long records; silent when ``enabled`` is False.
+
+    Parameters
+    ----------
+    enabled : bool
+        Draw the bar (False: every call does nothing).
+    stream : text stream, optional
+        Where the bar is drawn; default ``sys.stderr``.
+    """
 
     def __init__(self, enabled: bool, stream=None) -> None:
         self.enabled = enabled
@@ -75,10 +117,29 @@ class Progress:
         self.label = ""
 
     def start(self, label: str) -> Callable[[float], None]:
+        """Start a bar labelled ``label``.
+
+        Parameters
+        ----------
+        label : str
+            Text in front of the bar (the step being run).
+
+        Returns
+        -------
+        callable
+            :meth:`update`, to be called with the fraction done.
+        """
         self.label = label
         return self.update
 
     def update(self, fraction: float) -> None:
+        """Redraw the bar at ``fraction`` done (a new line once it reaches 1).
+
+        Parameters
+        ----------
+        fraction : float
+            Fraction done, 0 to 1.
+        """
         if self.enabled:
             bar = "#" * int(30 * fraction)
             self.stream.write(f"\r{self.label:28s} [{bar:30s}] {100 * fraction:5.1f}%")
@@ -211,8 +272,29 @@ def analyse_file(path: str | os.PathLike, opts: AnalyseOptions = AnalyseOptions(
                  out_dir: str | os.PathLike | None = None, progress: Progress | None = None) -> ImuNoiseReport:
     """Noise report of a recorded file; with ``out_dir``, write JSON and figures there.
 
-    Raises ``ValueError`` for a malformed file (naming the line) or missing options,
-    ``FileNotFoundError`` when the file does not exist.
+    Parameters
+    ----------
+    path : path
+        The record (PSINS .imu, text table, .npy, raw binary, MATLAB .mat or ROS bag).
+    opts : AnalyseOptions
+        What was asked (format, rate, units, columns, estimator, check).
+    out_dir : path, optional
+        Folder for ``noise_report.json`` and the figures; None writes nothing.
+    progress : Progress, optional
+        Progress bar for long records.
+
+    Returns
+    -------
+    fogbook.allan.ImuNoiseReport
+        Allan curves and fitted noise terms per axis, with the record check's findings.
+
+    Raises
+    ------
+    ValueError
+        For a malformed file (naming the line) or missing options (units of a .mat file, columns of a raw
+        file, no data column).
+    FileNotFoundError
+        When the file does not exist.
     """
     p = Path(path)
     if not p.is_file() and not (p / "metadata.yaml").is_file():      # a ROS 2 bag is a folder

@@ -21,22 +21,40 @@ gives for one time).
 """
 from __future__ import annotations
 
-__all__ = ["read_answer", "judge", "VERDICTS"]
+__all__ = ["read_answer", "judge", "VERDICTS", "MESSAGES", "feedback_text"]
 
 #: what :func:`judge` returns
 VERDICTS = ("right", "sign", "close", "wrong")
 
 
 def read_answer(answer, units, size=1, names=()):
-    """``(values, unit)``: the answer's values in SI, a tuple of ``size`` floats, and the unit it was
-    written in, spelled as in ``units`` ("deg/hr" gives "deg/h"; None for bare numbers, read as SI).
+    """The answer's values in SI and the unit it was written in.
 
-    ``units`` maps each accepted unit (its usual spelling, the SI unit first) to its SI factor; ``size``
-    None accepts any number of values; ``names`` names the components in messages ("east", "north", "up").
+    Parameters
+    ----------
+    answer : number, str or sequence
+        What the student assigned: a number (read as SI), a string "value unit" ("0.01 deg/sqrt(h)",
+        "[1, 2] m/s"), or a flat sequence of numbers.
+    units : mapping of str to float
+        Each accepted unit (its usual spelling, the SI unit first) to its SI factor.
+    size : int or None
+        Number of values expected; None accepts any number.
+    names : sequence of str
+        Names of the components, used in messages ("east", "north", "up").
 
-    Raises ``ValueError`` saying what was expected: for None, a type that is not a number, string or
-    sequence, unreadable text, a unit that is not one of ``units`` (the message says "is not a unit of
-    this quantity") or the wrong number of values.
+    Returns
+    -------
+    values : tuple of float
+        The answer's values in SI (``size`` of them).
+    unit : str or None
+        The unit it was written in, spelled as in ``units`` ("deg/hr" gives "deg/h"); None for bare numbers.
+
+    Raises
+    ------
+    ValueError
+        Saying what was expected: for None, a type that is not a number, string or sequence, unreadable text,
+        a unit that is not one of ``units`` (the message says "is not a unit of this quantity") or the wrong
+        number of values.
     """
     words = {"degree": "deg", "degrees": "deg", "degs": "deg", "hr": "h", "hrs": "h", "hour": "h",
              "hours": "h", "sec": "s", "secs": "s", "second": "s", "seconds": "s", "mins": "min",
@@ -181,16 +199,35 @@ def read_answer(answer, units, size=1, names=()):
 
 
 def judge(values, key, rel_tol, abs_tol=0.0, period=0.0, sign="signed", mode="norm"):
-    """The verdict on ``values`` (a tuple of floats in SI) against ``key`` (a tuple of floats):
+    """The verdict on ``values`` against ``key``.
 
     ``"right"`` within the tolerance, ``"sign"`` right but for the sign, ``"close"`` within three times
-    the tolerance, else ``"wrong"``. The tolerance is ``abs_tol`` (SI) when it is nonzero, else
-    ``rel_tol`` relative to ``|key|``. ``period`` nonzero compares a single value modulo it (an angle
-    modulo 2π). ``sign="either"`` accepts ``-values`` as well (a drift whose sign depends on the
-    convention); ``"signed"`` calls a value right only with the key's sign, and says "sign" when only the
-    sign is wrong. A vector is compared by the norm of its error against the key's norm (``mode="norm"``)
-    or component by component (``mode="each"``, for lists of coefficients). Anything that is not a tuple
-    of exact floats of the key's length is "wrong".
+    the tolerance, else ``"wrong"``. A vector is compared by the norm of its error against the key's norm
+    (``mode="norm"``) or component by component (``mode="each"``, for lists of coefficients). Anything that is
+    not a tuple of exact floats of the key's length is "wrong".
+
+    Parameters
+    ----------
+    values : tuple of float
+        The answer in SI (from :func:`read_answer`).
+    key : tuple of float
+        The right answer in SI.
+    rel_tol : float
+        Tolerance relative to ``|key|``, used when ``abs_tol`` is zero.
+    abs_tol : float
+        Absolute tolerance (SI); used when nonzero.
+    period : float
+        Nonzero: a single value is compared modulo ``period`` (an angle modulo 2π).
+    sign : {"signed", "either"}
+        ``"either"`` accepts ``-values`` as well (a drift whose sign depends on the convention); ``"signed"``
+        calls a value right only with the key's sign, and says "sign" when only the sign is wrong.
+    mode : {"norm", "each"}
+        How a vector is compared (see above).
+
+    Returns
+    -------
+    str
+        ``"right"``, ``"sign"``, ``"close"`` or ``"wrong"``.
     """
     FLOAT, TUPLE, TYPE = (0.0).__class__, ().__class__, (0).__class__.__class__
     if TYPE(values) is not TUPLE or TYPE(key) is not TUPLE:
@@ -242,3 +279,53 @@ def judge(values, key, rel_tol, abs_tol=0.0, period=0.0, sign="signed", mode="no
     if sign == "signed" and score(-1.0) <= 1:
         return "sign"
     return "close" if s <= 3 else "wrong"
+
+
+#: the exercise checker's feedback, by language ("en", "zh"; ``fogbook.language``): ``str.format``
+#: templates that :func:`fogbook.book.exercises.check` fills (the numbers and units stay as given)
+MESSAGES = {
+    "right": {"en": "{given}: right ({tolerance}).{note}", "zh": "{given}：正确（{tolerance}）。{note}"},
+    "sign-note": {"en": " Sign: {sign_note}.", "zh": " 符号约定：{sign_note}。"},
+    "sign": {"en": "{given}: the size is right but the sign is not — {sign_note}.",
+             "zh": "{given}：大小正确，但符号不对——{sign_note}。"},
+    "sign-default": {"en": "check the sign convention", "zh": "请检查符号约定"},
+    "check-units": {"en": "{given}: the number looks right but the unit does not — which unit did you compute "
+                          "in? Give it, e.g. '{typed} <unit>'.",
+                    "zh": "{given}：数值看来正确，但单位不对——你是用哪个单位算的？请写明单位，例如 '{typed} <unit>'。"},
+    "close": {"en": "{given}: close, but outside the tolerance ({tolerance}) — check your read-off or rounding.{hint}",
+              "zh": "{given}：接近，但超出容差（{tolerance}）——请检查读数或舍入。{hint}"},
+    "wrong": {"en": "{given}: not right.{hint}", "zh": "{given}：不正确。{hint}"},
+    "hint": {"en": " Hint: {hint}", "zh": " 提示：{hint}"},
+    "within-rel": {"en": "within {value:g} %", "zh": "相对误差 {value:g} % 以内"},
+    "within-abs": {"en": "within {value:g} {unit}", "zh": "误差 {value:g} {unit} 以内"},
+    "unreadable": {"en": "{detail}", "zh": "无法读取这个答案：{detail}"},
+}
+
+
+def feedback_text(key, lang="en", **fields):
+    """The feedback message ``key`` of :data:`MESSAGES` in ``lang``, filled with ``fields``.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`MESSAGES`.
+    lang : {"en", "zh"}
+        Language of the message.
+    **fields
+        Values for the message's ``{placeholders}``.
+
+    Returns
+    -------
+    str
+        The filled message.
+
+    Raises
+    ------
+    ValueError
+        If ``key`` is not a message key or ``lang`` is neither "en" nor "zh".
+    """
+    if key not in MESSAGES:
+        raise ValueError(f"key must be one of {sorted(MESSAGES)}, got {key!r}")
+    if lang not in MESSAGES[key]:
+        raise ValueError(f"lang must be 'en' or 'zh', got {lang!r}")
+    return MESSAGES[key][lang].format(**fields)

@@ -92,6 +92,23 @@ def format_value(value: Any, digits: int = 3) -> str:
     ``1.23e+05``; negative zero prints as ``0``); integers print exactly; booleans as
     ``yes``/``no``; strings as they are; sequences and arrays as ``[a, b, c]``;
     ``None`` as ``n/a``; an :class:`Ensemble` as ``mean ± standard error``.
+
+    Parameters
+    ----------
+    value : object
+        The value.
+    digits : int
+        Significant digits of real numbers.
+
+    Returns
+    -------
+    str
+        The printed form.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a number, string, sequence, Ensemble or None.
     """
     digits = check_int(digits, "digits", minimum=1)
     if isinstance(value, Ensemble):
@@ -144,7 +161,25 @@ def _check_text(value: Any, name: str, *, required: bool) -> str:
 
 
 def agrees(ours, expected, *, rtol: float = 0.0, atol: float = 0.0) -> bool:
-    """True when every element satisfies ``|ours - expected| <= atol + rtol*|expected|``."""
+    """True when every element satisfies ``|ours - expected| <= atol + rtol*|expected|``.
+
+    Parameters
+    ----------
+    ours, expected : array_like
+        The values compared (broadcast).
+    rtol, atol : float
+        Relative and absolute tolerance, finite and >= 0.
+
+    Returns
+    -------
+    bool
+        Whether all agree.
+
+    Raises
+    ------
+    ValueError
+        If a tolerance is negative or not finite, or a value is not finite.
+    """
     if rtol < 0 or atol < 0 or not (math.isfinite(rtol) and math.isfinite(atol)):
         raise ValueError(f"rtol and atol must be finite and >= 0, got rtol={rtol}, atol={atol}")
     a = np.asarray(ours, dtype=float)
@@ -228,6 +263,21 @@ class Claim:
         that is not listed as printed in the book.
 
     After :meth:`evaluate`: ``ours``, ``verdict``, ``note``, ``criterion`` and ``judgement`` hold the result.
+
+    Attributes
+    ----------
+    ours : object
+        Our computed value as printed (set by :meth:`evaluate`).
+    verdict : str or None
+        The computed verdict (:data:`VERDICTS`).
+    note : str
+        Context for the reader.
+    criterion : Criterion or None
+        The rule that decided the verdict.
+    judgement : Judgement or None
+        The criterion's full judgement (verdict, reason, the numbers compared).
+    measured : object
+        The value the criterion judged, stored for the re-check.
     """
 
     section: str
@@ -303,6 +353,11 @@ class Claim:
 
         The evaluation is appended to the ledger file named by ``FOGBOOK_CLAIMS_FILE`` when that
         variable is set.
+
+        Returns
+        -------
+        Claim
+            ``self``, with the result filled in.
         """
         if ours is None:
             raise ValueError("ours must be the computed value, got None")
@@ -349,7 +404,13 @@ class Claim:
         return f"{text} {self.unit}" if self.unit and value is not None else text
 
     def ensembles(self) -> dict[str, Ensemble]:
-        """The ensembles behind the judged value (``""`` for a single one, metric names for a dict)."""
+        """The ensembles behind the judged value (``""`` for a single one, metric names for a dict).
+
+        Returns
+        -------
+        dict of str to Ensemble
+            Empty when the value holds no ensemble.
+        """
         value = decode_value(self.measured) if self.measured is not None else None
         if isinstance(value, Ensemble):
             return {"": value}
@@ -363,7 +424,13 @@ class Claim:
         return f"{self.source}: {self.location}"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready record: what was judged, by which criterion, from which source, with its verdict."""
+        """JSON-ready record: what was judged, by which criterion, from which source, with its verdict.
+
+        Returns
+        -------
+        dict
+            The ledger record.
+        """
         ens = self.ensembles()
         return {
             "notebook": os.environ.get(NOTEBOOK_ENV) or None,
@@ -438,7 +505,18 @@ class Claim:
 
 
 def group_of(record: dict[str, Any]) -> str:
-    """The ledger group of a record: ``"book"``, ``"fogbook"`` or ``"model-check"``."""
+    """The ledger group of a record: ``"book"``, ``"fogbook"`` or ``"model-check"``.
+
+    Parameters
+    ----------
+    record : dict
+        A ledger record.
+
+    Returns
+    -------
+    str
+        Its group.
+    """
     if record.get("kind") == "model-check":
         return "model-check"
     return "book" if record.get("source") in BOOK_SOURCES else "fogbook"
@@ -447,7 +525,23 @@ def group_of(record: dict[str, Any]) -> str:
 # --------------------------------------------------------------------------- ledger files
 
 def load_records(path: str | Path) -> list[dict[str, Any]]:
-    """Read a ledger: a JSON-lines file (one claim per line) or a JSON list (``claims.json``)."""
+    """Read a ledger: a JSON-lines file (one claim per line) or a JSON list (``claims.json``).
+
+    Parameters
+    ----------
+    path : path
+        The ledger file.
+
+    Returns
+    -------
+    list of dict
+        The records in file order.
+
+    Raises
+    ------
+    ValueError
+        If the file does not hold JSON objects.
+    """
     path = Path(path)
     text = path.read_text(encoding="utf-8")
     stripped = text.lstrip()
@@ -464,6 +558,16 @@ def latest_records(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
     """Keep the last evaluation of each (notebook, section, statement), in first-seen order.
 
     A notebook cell that is run twice appends its claim twice; the ledger shows it once.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Ledger records in the order appended.
+
+    Returns
+    -------
+    list of dict
+        One record per claim.
     """
     latest: dict[tuple, dict[str, Any]] = {}
     for rec in records:
@@ -473,10 +577,20 @@ def latest_records(records: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def recheck(records: Iterable[dict[str, Any]]) -> list[str]:
-    """Recompute every verdict from its stored record; return one line per disagreement (empty: all agree).
+    """Recompute every verdict from its stored record.
 
     Each record's criterion is rebuilt from ``criterion_spec`` and judges the stored ``measured`` value; a
     record without them, with an unknown source, or whose recomputed verdict differs, is reported.
+
+    Parameters
+    ----------
+    records : iterable of dict
+        Ledger records.
+
+    Returns
+    -------
+    list of str
+        One line per disagreement; empty when all agree.
     """
     problems = []
     for rec in records:
@@ -516,14 +630,40 @@ def _count(n: int) -> str:
 
 
 def tally(records: Sequence[dict[str, Any]]) -> str:
-    """``"12 claims: 5 holds, 0 holds-under-metric, 4 does-not-hold, 3 undecided"``."""
+    """``"12 claims: 5 holds, 0 holds-under-metric, 4 does-not-hold, 3 undecided"``.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Ledger records.
+
+    Returns
+    -------
+    str
+        The tally line.
+    """
     counts = {v: sum(r.get("verdict") == v for r in records) for v in VERDICTS}
     return f"{_count(len(records))}: " + ", ".join(f"{n} {v}" for v, n in counts.items())
 
 
 def format_table(records: Sequence[dict[str, Any]], *, max_statement: int = 60) -> str:
-    """Plain-text table of claims (notebook, section, claim, source, book, ours, verdict), then a tally of
-    each group: verdicts on the book, fogbook's own conclusions, model checks."""
+    """Plain-text table of claims, then a tally of each group.
+
+    Columns: notebook, section, claim, source, book, ours, verdict; groups: verdicts on the book, fogbook's own
+    conclusions, model checks.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Ledger records.
+    max_statement : int
+        Characters of a statement shown before it is cut.
+
+    Returns
+    -------
+    str
+        The table and the tallies.
+    """
     if not records:
         return "no claims recorded"
     rows = []

@@ -2,7 +2,7 @@
 
 Sub-commands::
 
-    fogbook reproduce [--only NAME ...] [--build DIR] [--notebooks DIR] [--timeout S] [--jobs N]
+    fogbook reproduce [--lang zh|en|all] [--only NAME ...] [--build DIR] [--notebooks DIR] [--timeout S] [--jobs N]
     fogbook claims [--build DIR | --ledger FILE] [--notebook NAME ...] [--verdict V ...] [--group G ...]
                    [--markdown] [--width N] [--recheck]
     fogbook analyse FILE [--fs HZ] [--units U[,U...] | gyro=U,accel=U | COL=U,...] [--columns C[,C...]]
@@ -35,6 +35,7 @@ import shutil
 import sys
 from pathlib import Path
 
+from .. import __version__
 from .._extras import MissingExtraError
 from .claims import GROUPS, VERDICTS
 
@@ -52,12 +53,19 @@ def _default_jobs() -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``fogbook`` command."""
+    """The argument parser of the ``fogbook`` command.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        With one sub-command per tool (``fogbook --help`` lists them).
+    """
     parser = argparse.ArgumentParser(
         prog="fogbook",
         description="Companion to 'Fiber-Optic Gyro Inertial Navigation Technology': "
         "reproduce the notebooks and their claims.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,claims,analyse,course}")
 
     rep = sub.add_parser("reproduce", help="execute every notebook headless into the build folder")
@@ -73,6 +81,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="notebooks run at the same time (default: 2 on a machine with 2+ cores)")
     rep.add_argument("--budget", type=float, default=None, metavar="S",
                      help="per-notebook time budget in seconds; slower runs are flagged (default 20)")
+    rep.add_argument("--lang", choices=("all", "en", "zh"), default="all",
+                     help="edition(s) to build: English into the build folder, Chinese (notebooks/zh) into its "
+                          "zh/ (default: all)")
 
     cl = sub.add_parser("claims", help="print the claim ledger of the last reproduce run")
     cl.add_argument("--build", type=Path, default=None, metavar="DIR",
@@ -146,13 +157,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _default_build(notebooks: Path | None) -> Path:
-    from .reproduce import default_notebooks_dir  # lazy: the notebook tooling, only when no --build is given
+    from .paths import default_notebooks_dir  # lazy: only when no --build is given (no notebook stack: claims)
     folder = notebooks if notebooks is not None else default_notebooks_dir()
     return folder.resolve().parent / "build"
 
 
 def _cmd_reproduce(args) -> int:
-    from .reproduce import DEFAULT_BUDGET_S, UnknownNotebookError, reproduce  # lazy: the notebook stack
+    from .reproduce import DEFAULT_BUDGET_S, UnknownNotebookError, reproduce_editions  # lazy: the notebook stack
     if args.timeout <= 0:
         print("fogbook reproduce: --timeout must be > 0", file=sys.stderr)
         return 2
@@ -164,13 +175,14 @@ def _cmd_reproduce(args) -> int:
         print("fogbook reproduce: --budget must be > 0", file=sys.stderr)
         return 2
     try:
-        report = reproduce(args.notebooks, args.build or _default_build(args.notebooks), only=args.only,
-                           timeout=args.timeout, jobs=args.jobs, budget=budget)
+        reports = reproduce_editions(args.notebooks, args.build or _default_build(args.notebooks), lang=args.lang,
+                                     only=args.only, timeout=args.timeout, jobs=args.jobs, budget=budget)
     except (UnknownNotebookError, FileNotFoundError) as exc:
         print(f"fogbook reproduce: {exc}", file=sys.stderr)
         return 2
-    if not report.ok:
-        print(f"fogbook reproduce: FAILED: {', '.join(report.failed)}", file=sys.stderr)
+    failed = [f"{name} ({r.edition})" for r in reports for name in r.failed]
+    if failed:
+        print(f"fogbook reproduce: FAILED: {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
 
@@ -181,8 +193,10 @@ def _cmd_claims(args) -> int:
     build = args.build or _default_build(args.notebooks)
     ledger = args.ledger or build / "claims.json"
     if not ledger.exists():
-        print(f"fogbook claims: no ledger at {ledger}; run 'fogbook reproduce' first (in a checkout: "
-              "'bash tools/run.sh reproduce'), or name one with --ledger FILE", file=sys.stderr)
+        from ..data import CHECKOUT_COMMAND  # lazy: only for this message
+        print(f"fogbook claims: no ledger at {ledger}; the ledger is written by 'fogbook reproduce', which runs "
+              f"the notebooks of a source checkout, so run 'fogbook reproduce' first in one (to get one: "
+              f"{CHECKOUT_COMMAND}), or name a ledger with --ledger FILE", file=sys.stderr)
         return 1
     try:
         records = load_records(ledger)
@@ -234,7 +248,18 @@ def _cmd_analyse(args) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``fogbook`` console script; returns the exit status."""
+    """Entry point of the ``fogbook`` console script.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        The exit status (0 on success).
+    """
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         if argv[:1] == ["course"]:          # its own parser (and its own --help)

@@ -35,7 +35,7 @@ from pathlib import Path
 from .._extras import require_modules
 from . import slideassets
 from .coursedir import HIDDEN_BEGIN, HIDDEN_END, init
-from .paths import repo_root
+from .paths import exercise_folder
 
 # nbformat / nbconvert are imported where used (seconds of imports); their absence is told here, at once
 require_modules("notebooks", "fogbook course (release and slides)", "nbformat", "nbconvert")
@@ -56,7 +56,19 @@ HEADER = ("**fogbook exercises · student copy.** Write your answers in the cell
 
 @dataclass(frozen=True)
 class Release:
-    """What :func:`release` wrote: the student and solution notebooks, and which tool made them."""
+    """What :func:`release` wrote: the student and solution notebooks, and which tool made them.
+
+    Attributes
+    ----------
+    student : tuple of Path
+        The student notebooks.
+    solutions : tuple of Path
+        The solution notebooks.
+    tool : str
+        What made the student versions: "nbgrader <version>" or "fogbook (plain)".
+    mode : str
+        A sentence saying which path ran and what it stripped (plain mode says why nbgrader was not used).
+    """
 
     student: tuple[Path, ...]
     solutions: tuple[Path, ...]
@@ -64,25 +76,60 @@ class Release:
     mode: str = ""
 
     def summary(self) -> str:
+        """One line: how many student and solution notebooks, made with which tool.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"{len(self.student)} student notebook(s) and {len(self.solutions)} solution notebook(s), "
                 f"made with {self.tool}")
 
 
 def has_nbgrader() -> bool:
-    """True when nbgrader (the optional ``course`` extra) is importable."""
+    """Whether nbgrader (the optional ``course`` extra) is importable.
+
+    Returns
+    -------
+    bool
+        True when it is.
+    """
     return importlib.util.find_spec("nbgrader") is not None
 
 
 def nbgrader_version() -> str:
-    """The installed nbgrader's version ("0.9.6"), or "" when it is not installed."""
+    """The installed nbgrader's version.
+
+    Returns
+    -------
+    str
+        "0.9.6", or "" when it is not installed.
+    """
     if not has_nbgrader():
         return ""
     return metadata.version("nbgrader")
 
 
 def exercise_notebooks(folder: str | Path | None = None) -> list[Path]:
-    """The exercise notebooks (``notebooks/exercises/*.ipynb`` by default), sorted."""
-    folder = Path(folder) if folder is not None else repo_root() / "notebooks" / "exercises"
+    """The exercise notebooks of ``folder``, sorted.
+
+    Parameters
+    ----------
+    folder : path, optional
+        Default ``notebooks/exercises``.
+
+    Returns
+    -------
+    list of Path
+        The ``*.ipynb`` files.
+
+    Raises
+    ------
+    ValueError
+        If the folder does not exist or holds no notebook.
+    """
+    folder = Path(folder) if folder is not None else exercise_folder()
     if not folder.is_dir():
         raise ValueError(f"exercise folder {folder} does not exist")
     paths = sorted(p for p in folder.glob("*.ipynb") if ".ipynb_checkpoints" not in p.parts)
@@ -136,9 +183,22 @@ def _strip_nbgrader(nb) -> None:
 
 
 def strip_solutions(nb, *, use_nbgrader: bool | None = None):
-    """A student copy of notebook ``nb``: solutions replaced by stubs, hidden tests removed, outputs
-    cleared (nbgrader's preprocessors or the plain rules; no header, no checksums: :func:`release` adds
-    those)."""
+    """A student copy of notebook ``nb``: solutions replaced by stubs, hidden tests removed, outputs cleared.
+
+    nbgrader's preprocessors or the plain rules; no header, no checksums (:func:`release` adds those).
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The solution notebook (not modified).
+    use_nbgrader : bool, optional
+        Use nbgrader's preprocessors; None uses them when nbgrader is installed.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The student copy.
+    """
     use_nbgrader = has_nbgrader() if use_nbgrader is None else use_nbgrader
     student = copy.deepcopy(nb)
     if use_nbgrader:
@@ -195,9 +255,28 @@ def _generate_assignment(paths: list[Path], student_dir: Path) -> None:
 def release(outdir: str | Path, *, source: str | Path | None = None, use_nbgrader: bool | None = None) -> Release:
     """Write student and solution versions of every exercise notebook into ``outdir``.
 
-    With nbgrader (``use_nbgrader`` None: when installed) the student versions are nbgrader's
-    ``generate_assignment`` output; otherwise the plain rules strip solutions and hidden tests and add
-    the header, without checksums. :attr:`Release.mode` says which ran.
+    With nbgrader the student versions are nbgrader's ``generate_assignment`` output; otherwise the plain
+    rules strip solutions and hidden tests and add the header, without checksums. :attr:`Release.mode` says
+    which ran.
+
+    Parameters
+    ----------
+    outdir : path
+        The output folder.
+    source : path, optional
+        Folder of the exercise notebooks; default ``notebooks/exercises``.
+    use_nbgrader : bool, optional
+        Use nbgrader; None uses it when installed.
+
+    Returns
+    -------
+    Release
+        What was written.
+
+    Raises
+    ------
+    ValueError
+        If ``use_nbgrader=True`` and nbgrader is not installed, or the exercise folder is missing or empty.
     """
     installed = has_nbgrader()
     use_nbgrader = installed if use_nbgrader is None else use_nbgrader
@@ -238,9 +317,27 @@ def release(outdir: str | Path, *, source: str | Path | None = None, use_nbgrade
 def slides(notebook: str | Path, outdir: str | Path, *, offline: bool = True) -> Path:
     """reveal.js slides of ``notebook`` (cells tagged by their ``slideshow`` metadata) in ``outdir``.
 
-    With ``offline`` (the default) reveal.js, require.js, jQuery and MathJax are copied into
-    ``outdir/slides-assets/`` (:mod:`fogbook.book.slideassets`) and the page loads them from there, so it opens
-    with no network; when they cannot be had (no npm and no cache) it warns and falls back to the CDNs."""
+    Parameters
+    ----------
+    notebook : path
+        The notebook.
+    outdir : path
+        The output folder.
+    offline : bool
+        Copy reveal.js, require.js, jQuery and MathJax into ``outdir/slides-assets/``
+        (:mod:`fogbook.book.slideassets`) and load them from there, so the page opens with no network; when
+        they cannot be had (no npm and no cache) it warns and falls back to the CDNs.
+
+    Returns
+    -------
+    Path
+        The slides' HTML file.
+
+    Raises
+    ------
+    ValueError
+        If ``notebook`` does not exist.
+    """
     import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
     from nbconvert import SlidesExporter  # lazy: 1 s import, only for slides
 
@@ -263,7 +360,18 @@ def slides(notebook: str | Path, outdir: str | Path, *, offline: bool = True) ->
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``fogbook course release OUTDIR`` / ``fogbook course init DIR`` / ``fogbook course slides NOTEBOOK OUTDIR``."""
+    """``fogbook course release OUTDIR`` / ``fogbook course init DIR`` / ``fogbook course slides NOTEBOOK OUTDIR``.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments after ``course``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status.
+    """
     parser = argparse.ArgumentParser(prog="fogbook course", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="cmd", required=True)
     rel = sub.add_parser("release", help="write student and solution versions of the exercises")
@@ -293,6 +401,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"next: cd {made.root} && nbgrader generate_assignment ch1   (see {made.root / 'README.md'})")
         else:
             print(slides(args.notebook, args.outdir, offline=not args.cdn))
-    except ValueError as err:
+    except (ValueError, FileNotFoundError) as err:      # FileNotFoundError: no exercise folder installed
         parser.exit(2, f"fogbook course: error: {err}\n")
     return 0

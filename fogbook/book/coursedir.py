@@ -37,7 +37,7 @@ import numpy as np
 
 from . import answers
 from .exercises import EXERCISES, SHEETS, Exercise, Sheet
-from .paths import repo_root
+from .paths import exercise_folder
 
 __all__ = ["HIDDEN_BEGIN", "HIDDEN_END", "CourseDir", "variant", "hidden_test", "course_notebook", "init",
            "GRADED_HOWTO", "CHECK_CALL"]
@@ -102,7 +102,19 @@ graded by hand in nbgrader's formgrader.
 
 @dataclass(frozen=True)
 class CourseDir:
-    """What :func:`init` wrote."""
+    """What :func:`init` wrote.
+
+    Attributes
+    ----------
+    root : Path
+        The nbgrader course directory.
+    seed : int
+        The seed the graded inputs were drawn from (recorded in ``keys.json``).
+    assignments : tuple of str
+        The assignment names, one per exercise sheet.
+    notebooks : tuple of Path
+        The graded source notebooks written.
+    """
 
     root: Path
     seed: int
@@ -110,6 +122,13 @@ class CourseDir:
     notebooks: tuple[Path, ...]
 
     def summary(self) -> str:
+        """One line: where the course is, its seed, its assignments and where the keys are.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"nbgrader course in {self.root} (seed {self.seed}): assignments {', '.join(self.assignments)}; "
                 f"keys in {self.root / 'keys.json'}")
 
@@ -119,9 +138,25 @@ def _exercises_of(sheet: Sheet) -> list[Exercise]:
 
 
 def variant(sheet_id: str, rng: np.random.Generator, *, attempts: int = 200) -> dict:
-    """A graded course's inputs for sheet ``sheet_id``: drawn by the sheet until every exercise's
-    self-study key, given as the answer, is judged "wrong" against the drawn inputs (not right, close or
-    right but for the sign)."""
+    """A graded course's inputs for sheet ``sheet_id``.
+
+    Inputs are drawn by the sheet until every exercise's self-study key, given as the answer, is judged
+    "wrong" against the drawn inputs (not right, close or right but for the sign).
+
+    Parameters
+    ----------
+    sheet_id : str
+        The exercise sheet.
+    rng : numpy.random.Generator
+        Source of the draws.
+    attempts : int
+        Draws tried before giving up.
+
+    Returns
+    -------
+    dict
+        The sheet's inputs, by name.
+    """
     sheet = SHEETS[sheet_id]
     for _ in range(attempts):
         inputs = sheet.draw(rng)
@@ -149,8 +184,25 @@ def _function_source(func, name: str) -> str:
 
 
 def hidden_test(ex: Exercise, inputs: dict, variable: str) -> str:
-    """The hidden test of exercise ``ex`` for ``inputs``, judging the notebook variable ``variable``:
-    the key and tolerance as literals, the reader and judge of :mod:`fogbook.book.answers` as source."""
+    """The hidden test of exercise ``ex`` for ``inputs``, judging the notebook variable ``variable``.
+
+    The key and tolerance are written as literals, the reader and judge of :mod:`fogbook.book.answers` as
+    source, so the test runs without fogbook.
+
+    Parameters
+    ----------
+    ex : fogbook.book.exercises.Exercise
+        The exercise.
+    inputs : dict
+        The sheet's graded inputs (:func:`variant`).
+    variable : str
+        The notebook variable holding the student's answer.
+
+    Returns
+    -------
+    str
+        Python source of the test cell.
+    """
     key = ex.key(inputs)
     verdicts = {"sign": f"graded: the size is right but the sign is not ({ex.sign_note or 'check the sign'})",
                 "close": f"graded: close, but outside the tolerance ({ex.tolerance_text()})",
@@ -176,8 +228,30 @@ def _meta(cell) -> dict:
 
 
 def course_notebook(nb, sheet_id: str, inputs: dict):
-    """The graded source version of self-study notebook ``nb``: given cells for ``inputs``, every check
-    cell turned into ``describe`` plus a hidden test, the how-to paragraph for a graded course."""
+    """The graded source version of self-study notebook ``nb``.
+
+    Given cells for ``inputs``, every check cell turned into ``describe`` plus a hidden test, the how-to
+    paragraph for a graded course.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The self-study exercise notebook.
+    sheet_id : str
+        Its exercise sheet.
+    inputs : dict
+        The sheet's graded inputs (:func:`variant`).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The graded source notebook.
+
+    Raises
+    ------
+    ValueError
+        If a graded cell calls no ``check("<id>", <answer>)``.
+    """
     sheet = SHEETS[sheet_id]
     nb = copy.deepcopy(nb)
     for cell in nb.cells:
@@ -212,10 +286,29 @@ def _jsonable(value):
 
 def init(root: str | Path, *, seed: int | None = None, source: str | Path | None = None,
          force: bool = False) -> CourseDir:
-    """Write an nbgrader course directory at ``root`` (see the module docstring), its inputs drawn from
-    ``seed`` (a fresh random seed when None; it is recorded in ``keys.json``). ``source`` is the folder of
-    self-study exercise notebooks (default ``notebooks/exercises``). An existing non-empty ``root`` is
-    refused unless ``force``."""
+    """Write an nbgrader course directory at ``root`` (see the module docstring).
+
+    Parameters
+    ----------
+    root : path
+        The course directory to write.
+    seed : int, optional
+        Seed of the graded inputs; a fresh random seed when None (it is recorded in ``keys.json``).
+    source : path, optional
+        Folder of the self-study exercise notebooks; default ``notebooks/exercises``.
+    force : bool
+        Write into an existing non-empty ``root``.
+
+    Returns
+    -------
+    CourseDir
+        What was written.
+
+    Raises
+    ------
+    ValueError
+        If ``root`` exists and is not empty without ``force``, or an exercise notebook is missing.
+    """
     import nbformat  # lazy: 2 s import (jsonschema), only for the course commands
     from nbformat.v4 import new_markdown_cell, new_notebook  # lazy: as above
 
@@ -224,7 +317,7 @@ def init(root: str | Path, *, seed: int | None = None, source: str | Path | None
         raise ValueError(f"{root} exists and is not empty (pass force=True / --force to write into it)")
     if seed is None:
         seed = int(np.random.SeedSequence().entropy % 2**32)
-    folder = Path(source) if source is not None else repo_root() / "notebooks" / "exercises"
+    folder = Path(source) if source is not None else exercise_folder()
     by_name = {s.notebook: s for s in SHEETS.values()}
     rng = np.random.default_rng(seed)
     keys, notebooks, assignments = {"seed": seed, "sheets": {}}, [], []

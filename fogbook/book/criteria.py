@@ -10,11 +10,15 @@ Values are judged in the form the ledger stores them (plain JSON: lists for arra
 
 Verdicts
 --------
-``holds``              the value supports the claim as stated;
-``holds-under-metric`` (``by_metric`` only) it holds under some of the named metrics and fails the others;
-``does-not-hold``      the value contradicts the claim;
-``undecided``          an ensemble's confidence interval straddles the criterion's boundary (a tie is
-                       undecided too); the judgement says how many runs would decide it.
+``holds``
+    the value supports the claim as stated;
+``holds-under-metric``
+    (``by_metric`` only) it holds under some of the named metrics and fails the others;
+``does-not-hold``
+    the value contradicts the claim;
+``undecided``
+    an ensemble's confidence interval straddles the criterion's boundary (a tie is undecided too); the
+    judgement says how many runs would decide it.
 
 A deterministic value (a closed form, an exact computation) is judged as a number: inclusive limits for
 :func:`within`, :func:`at_most`, :func:`at_least`, :func:`between`, strict ones for :func:`below` and
@@ -46,8 +50,25 @@ VERDICTS = ("holds", "holds-under-metric", "does-not-hold", "undecided")
 def encode_value(value: Any, *, nonfinite: str = "raise") -> Any:
     """Plain-JSON form of a value a criterion judges (Ensembles as ``{"ensemble": ...}``).
 
-    A non-finite number raises ``ValueError`` (``nonfinite="raise"``, for judged values) or is stored as its
-    text ``"nan"``/``"inf"`` (``nonfinite="text"``, for printed values).
+    Parameters
+    ----------
+    value : object
+        Number, string, sequence, array, dict or Ensemble.
+    nonfinite : {"raise", "text"}
+        A non-finite number raises (for judged values) or is stored as its text "nan"/"inf" (for printed
+        values).
+
+    Returns
+    -------
+    object
+        The plain-JSON value.
+
+    Raises
+    ------
+    ValueError
+        For a non-finite number with ``nonfinite="raise"``.
+    TypeError
+        For a value of another type.
     """
     if isinstance(value, Ensemble):
         return value.to_json()
@@ -76,7 +97,18 @@ def encode_value(value: Any, *, nonfinite: str = "raise") -> Any:
 
 
 def decode_value(data: Any) -> Any:
-    """Inverse of :func:`encode_value`: Ensembles back as objects, everything else as stored."""
+    """Inverse of :func:`encode_value`: Ensembles back as objects, everything else as stored.
+
+    Parameters
+    ----------
+    data : object
+        A stored (plain JSON) value.
+
+    Returns
+    -------
+    object
+        The value.
+    """
     if Ensemble.is_json(data):
         return Ensemble.from_json(data)
     if isinstance(data, dict):
@@ -107,8 +139,19 @@ def _fmt(x: float) -> str:
 
 @dataclass(frozen=True)
 class Judgement:
-    """A verdict with what decided it: ``detail`` explains an ``undecided`` (interval, runs to decide) and
-    ``metrics`` holds the per-metric verdicts of :func:`by_metric`."""
+    """A verdict with what decided it.
+
+    Attributes
+    ----------
+    verdict : str
+        One of :data:`VERDICTS`.
+    detail : str
+        Explains an ``undecided`` (interval, runs to decide).
+    metrics : dict
+        The per-metric verdicts of :func:`by_metric`.
+    runs_to_decide : int or None
+        Runs after which an undecided ensemble would be decided, at today's spread.
+    """
 
     verdict: str
     detail: str = ""
@@ -146,7 +189,15 @@ class Criterion:
 
     Build criteria with :func:`within`, :func:`at_most`, :func:`at_least`, :func:`below`, :func:`above`,
     :func:`between`, :func:`ranking`, :func:`equals`, :func:`predicate` and :func:`by_metric`.
-    ``spec`` holds the type and parameters (plain JSON); ``why`` the reason for the limit.
+
+    Attributes
+    ----------
+    description : str
+        The rule in words.
+    spec : dict
+        Its type and parameters (plain JSON), from which :func:`criterion_from_spec` rebuilds it.
+    why : str
+        The reason for the limit.
     """
 
     description: str
@@ -155,11 +206,33 @@ class Criterion:
     _test: Callable[[Any], Judgement] = field(default=None, repr=False, compare=False)
 
     def judge(self, value: Any) -> Judgement:
-        """The :class:`Judgement` for ``value`` (judged in its stored JSON form)."""
+        """The :class:`Judgement` for ``value`` (judged in its stored JSON form).
+
+        Parameters
+        ----------
+        value : object
+            The value (number, array, dict, Ensemble...).
+
+        Returns
+        -------
+        Judgement
+            The verdict and what decided it.
+        """
         return self._test(decode_value(encode_value(value)))
 
     def verdict(self, value: Any) -> str:
-        """One of :data:`VERDICTS` for ``value``."""
+        """One of :data:`VERDICTS` for ``value``.
+
+        Parameters
+        ----------
+        value : object
+            The value.
+
+        Returns
+        -------
+        str
+            The verdict.
+        """
         return self.judge(value).verdict
 
     def __str__(self) -> str:
@@ -178,7 +251,27 @@ def _make(kind: str, description: str, params: dict, why: str, test: Callable[[A
 
 
 def within(target: Any, *, rel: float = 0.0, abs: float = 0.0, why: str = "") -> Criterion:
-    """Holds when every element (or an ensemble's whole interval) is within ``abs + rel*|target|`` of ``target``."""
+    """Holds when every element (or an ensemble's whole interval) is within ``abs + rel*|target|`` of ``target``.
+
+    Parameters
+    ----------
+    target : number, array_like or Ensemble
+        The value to be near.
+    rel, abs : float
+        Relative and absolute tolerance, finite, >= 0, not both zero.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    ValueError
+        For a bad or missing tolerance, or an Ensemble as the target.
+    """
     t = _numbers(target, "within(target)")
     if rel < 0 or abs < 0 or not (math.isfinite(rel) and math.isfinite(abs)):
         raise ValueError(f"within() needs finite rel, abs >= 0, got rel={rel}, abs={abs}")
@@ -211,35 +304,105 @@ def _limit(x: Any, what: str) -> float:
 
 
 def at_most(limit: float, *, why: str = "") -> Criterion:
-    """Holds when every element is <= ``limit`` (an ensemble: its whole interval below ``limit``)."""
+    """Holds when every element is <= ``limit`` (an ensemble: its whole interval below ``limit``).
+
+    Parameters
+    ----------
+    limit : float
+        The boundary.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+    """
     lim = _limit(limit, "at_most(limit)")
     return _make("at_most", f"at most {_fmt(lim)}", {"limit": lim}, why,
                  lambda v: _region_judgement(v, -math.inf, lim, False, False, "at_most"))
 
 
 def at_least(limit: float, *, why: str = "") -> Criterion:
-    """Holds when every element is >= ``limit`` (an ensemble: its whole interval above ``limit``)."""
+    """Holds when every element is >= ``limit`` (an ensemble: its whole interval above ``limit``).
+
+    Parameters
+    ----------
+    limit : float
+        The boundary.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+    """
     lim = _limit(limit, "at_least(limit)")
     return _make("at_least", f"at least {_fmt(lim)}", {"limit": lim}, why,
                  lambda v: _region_judgement(v, lim, math.inf, False, False, "at_least"))
 
 
 def below(limit: float, *, why: str = "") -> Criterion:
-    """Holds when every element is strictly < ``limit``: "A smaller than B" on a difference (a tie fails)."""
+    """Holds when every element is strictly < ``limit``: "A smaller than B" on a difference (a tie fails).
+
+    Parameters
+    ----------
+    limit : float
+        The boundary.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+    """
     lim = _limit(limit, "below(limit)")
     return _make("below", f"below {_fmt(lim)}", {"limit": lim}, why,
                  lambda v: _region_judgement(v, -math.inf, lim, False, True, "below"))
 
 
 def above(limit: float, *, why: str = "") -> Criterion:
-    """Holds when every element is strictly > ``limit`` (a tie fails)."""
+    """Holds when every element is strictly > ``limit`` (a tie fails).
+
+    Parameters
+    ----------
+    limit : float
+        The boundary.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+    """
     lim = _limit(limit, "above(limit)")
     return _make("above", f"above {_fmt(lim)}", {"limit": lim}, why,
                  lambda v: _region_judgement(v, lim, math.inf, True, False, "above"))
 
 
 def between(lo: float, hi: float, *, why: str = "") -> Criterion:
-    """Holds when every element lies in ``[lo, hi]`` (an ensemble: its whole interval inside)."""
+    """Holds when every element lies in ``[lo, hi]`` (an ensemble: its whole interval inside).
+
+    Parameters
+    ----------
+    lo, hi : float
+        The interval, lo <= hi.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    ValueError
+        If lo > hi.
+    """
     lo, hi = _limit(lo, "between(lo)"), _limit(hi, "between(hi)")
     if not lo <= hi:
         raise ValueError(f"between() needs lo <= hi, got {lo}, {hi}")
@@ -270,6 +433,25 @@ def ranking(*order: str, smaller_is_better: bool = True, why: str = "") -> Crite
     Scores are numbers, or Ensembles on the same seeds: then each neighbouring pair is compared by its
     paired per-seed difference, and a pair whose interval straddles 0 makes the ranking ``undecided``.
     Names in the mapping but not in ``order`` are ignored.
+
+    Parameters
+    ----------
+    *order : str
+        Two or more names, best first.
+    smaller_is_better : bool
+        Whether the best has the smallest score.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two names.
     """
     if len(order) < 2 or not all(isinstance(n, str) for n in order):
         raise ValueError("ranking() needs two or more names, best first")
@@ -303,7 +485,25 @@ def ranking(*order: str, smaller_is_better: bool = True, why: str = "") -> Crite
 
 
 def equals(expected: Any, *, why: str = "") -> Criterion:
-    """Holds when the value equals ``expected`` exactly (a category, a chosen model, an integer count)."""
+    """Holds when the value equals ``expected`` exactly (a category, a chosen model, an integer count).
+
+    Parameters
+    ----------
+    expected : str, int, bool or sequence
+        The value.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    TypeError
+        For a real number (compare those with :func:`within`).
+    """
     stored = encode_value(expected)
     if isinstance(stored, float):
         raise TypeError("equals() is for categories and counts; compare real numbers with within()")
@@ -324,6 +524,27 @@ def predicate(description: str, expression: str, *, why: str = "") -> Criterion:
     The expression must use ``v``; it sees ``np`` and a few builtins (abs, min, max, all, any, len, round,
     sum, float, int, tuple, list, sorted), and the value in its stored form (lists for arrays). Being text,
     it is stored with the claim and re-evaluated by the re-check.
+
+    Parameters
+    ----------
+    description : str
+        The rule in words, not empty.
+    expression : str
+        A Python expression in ``v``.
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    ValueError
+        For an empty description, or an expression that is not valid Python or does not use ``v``.
+    TypeError
+        If ``expression`` is not a string.
     """
     if not isinstance(description, str) or not description.strip():
         raise ValueError("description must not be empty")
@@ -352,6 +573,23 @@ def by_metric(*, why: str = "", **criteria: Criterion) -> Criterion:
     ``holds`` when every metric's criterion holds; ``holds-under-metric`` (naming the passing metrics) when
     some hold and the others fail; ``undecided`` when any metric is undecided; ``does-not-hold`` when none
     holds. ``why`` defaults to the metrics' own reasons.
+
+    Parameters
+    ----------
+    why : str
+        The reason for the limit or tolerance (required by :meth:`fogbook.book.claims.Claim.evaluate`).
+    **criteria : Criterion
+        Two or more metric=Criterion arguments.
+
+    Returns
+    -------
+    Criterion
+        The rule.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two metrics.
     """
     if len(criteria) < 2 or not all(isinstance(c, Criterion) for c in criteria.values()):
         raise ValueError("by_metric() needs two or more metric=Criterion arguments")
@@ -384,7 +622,23 @@ _BUILDERS: dict[str, Callable[[dict], Criterion]] = {
 
 
 def criterion_from_spec(spec: dict) -> Criterion:
-    """Rebuild a criterion from its stored :attr:`Criterion.spec`."""
+    """Rebuild a criterion from its stored :attr:`Criterion.spec`.
+
+    Parameters
+    ----------
+    spec : dict
+        The stored spec.
+
+    Returns
+    -------
+    Criterion
+        The same rule.
+
+    Raises
+    ------
+    ValueError
+        If ``spec`` is not a criterion record.
+    """
     if not isinstance(spec, dict) or spec.get("type") not in _BUILDERS:
         raise ValueError(f"not a criterion record: {spec!r}")
     return _BUILDERS[spec["type"]](spec)

@@ -37,7 +37,18 @@ DEFAULT_CONFIDENCE = 0.95
 
 
 def seed_base() -> int:
-    """The seed offset from ``FOGBOOK_SEED_BASE`` (0 when unset)."""
+    """The seed offset from ``FOGBOOK_SEED_BASE`` (0 when unset).
+
+    Returns
+    -------
+    int
+        The offset.
+
+    Raises
+    ------
+    ValueError
+        If the variable is not a whole number >= 0.
+    """
     text = os.environ.get(SEED_BASE_ENV, "").strip()
     if not text:
         return 0
@@ -54,7 +65,19 @@ def seed_set(n: int, start: int = 0) -> tuple[int, ...]:
     """``n`` consecutive seeds ``base + start, ..., base + start + n - 1`` (base from ``FOGBOOK_SEED_BASE``).
 
     A notebook takes every ensemble's seeds from here, so that the disjoint-seed re-run moves all of them
-    together; ``start`` keeps two ensembles of one notebook apart when they must not share seeds.
+    together.
+
+    Parameters
+    ----------
+    n : int
+        Number of seeds.
+    start : int
+        Offset that keeps two ensembles of one notebook apart when they must not share seeds.
+
+    Returns
+    -------
+    tuple of int
+        The seeds.
     """
     n = check_int(n, "n", minimum=2)
     start = check_int(start, "start", minimum=0)
@@ -63,7 +86,18 @@ def seed_set(n: int, start: int = 0) -> tuple[int, ...]:
 
 
 def describe_seeds(seeds: Sequence[int]) -> str:
-    """``"0-39"`` for consecutive seeds, else the list."""
+    """``"0-39"`` for consecutive seeds, else the list.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        The seeds.
+
+    Returns
+    -------
+    str
+        The description.
+    """
     seeds = [int(s) for s in seeds]
     if len(seeds) > 2 and seeds == list(range(seeds[0], seeds[0] + len(seeds))):
         return f"{seeds[0]}-{seeds[-1]}"
@@ -88,6 +122,14 @@ class Ensemble:
     n, mean, se : number of runs, mean, standard error ``std(ddof=1)/sqrt(n)``.
     half_width : ``t_{(1+confidence)/2, n-1} * se`` (Student t).
     interval : ``(mean - half_width, mean + half_width)``.
+
+    Raises
+    ------
+    TypeError
+        If a value is not a number.
+    ValueError
+        If the values are not a 1-D sequence of two or more finite runs, the seeds are not one distinct seed
+        per value, or ``confidence`` is outside (0, 1).
     """
 
     values: tuple[float, ...]
@@ -117,7 +159,25 @@ class Ensemble:
 
     @classmethod
     def paired(cls, a: "Ensemble", b: "Ensemble") -> "Ensemble":
-        """The per-seed difference ``a - b`` of two ensembles run on the same seeds."""
+        """The per-seed difference ``a - b`` of two ensembles run on the same seeds.
+
+        Parameters
+        ----------
+        a, b : Ensemble
+            Ensembles on the same seeds in the same order.
+
+        Returns
+        -------
+        Ensemble
+            The differences, on those seeds.
+
+        Raises
+        ------
+        TypeError
+            If ``a`` or ``b`` is not an Ensemble.
+        ValueError
+            If their seeds differ.
+        """
         if not isinstance(a, Ensemble) or not isinstance(b, Ensemble):
             raise TypeError("paired() needs two Ensembles")
         if a.seeds != b.seeds:
@@ -126,14 +186,17 @@ class Ensemble:
 
     @property
     def n(self) -> int:
+        """Number of runs."""
         return len(self.values)
 
     @property
     def mean(self) -> float:
+        """Mean of the values."""
         return float(np.mean(self.values))
 
     @property
     def se(self) -> float:
+        """Standard error of the mean, ``std(ddof=1) / sqrt(n)``."""
         return float(np.std(self.values, ddof=1) / math.sqrt(self.n))
 
     @property
@@ -144,16 +207,28 @@ class Ensemble:
 
     @property
     def half_width(self) -> float:
+        """Half-width of :attr:`interval`, ``t_{(1+confidence)/2, n-1} * se`` (Student t)."""
         return self.t_factor * self.se
 
     @property
     def interval(self) -> tuple[float, float]:
+        """The confidence interval of the mean, ``(mean - half_width, mean + half_width)``."""
         return self.mean - self.half_width, self.mean + self.half_width
 
     def runs_to_decide(self, boundary: float) -> int | None:
-        """Runs after which the interval would just clear ``boundary`` at today's spread (None for a tie).
+        """Runs after which the interval would just clear ``boundary`` at today's spread.
 
         From ``half_width ∝ 1/sqrt(n)``: ``n' = ceil(n (half_width / |mean - boundary|)^2)``.
+
+        Parameters
+        ----------
+        boundary : float
+            The criterion's boundary.
+
+        Returns
+        -------
+        int or None
+            The number of runs; None for a tie (mean on the boundary).
         """
         distance = abs(self.mean - float(boundary))
         if distance == 0.0 or self.se == 0.0:
@@ -161,27 +236,74 @@ class Ensemble:
         return int(math.ceil(self.n * (self.half_width / distance) ** 2))
 
     def text(self, digits: int = 3) -> str:
-        """``"0.221 ± 0.011"``: mean at ``digits`` significant digits ± standard error at two."""
+        """``"0.221 ± 0.011"``: mean at ``digits`` significant digits ± standard error at two.
+
+        Parameters
+        ----------
+        digits : int
+            Significant digits of the mean.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         mean = f"{self.mean:.{digits}g}"
         mean = "0" if float(mean) == 0.0 else mean
         return f"{mean} ± {self.se:.2g}"
 
     def summary(self) -> dict[str, Any]:
-        """n, mean, standard error, interval, confidence and seeds, for the ledger record."""
+        """n, mean, standard error, interval, confidence and seeds, for the ledger record.
+
+        Returns
+        -------
+        dict
+            Plain JSON values by name.
+        """
         lo, hi = self.interval
         return {"n": self.n, "mean": self.mean, "se": self.se, "interval": [lo, hi],
                 "confidence": self.confidence, "seeds": list(self.seeds)}
 
     def to_json(self) -> dict[str, Any]:
-        """Plain-JSON form that :meth:`from_json` reads back exactly."""
+        """Plain-JSON form that :meth:`from_json` reads back exactly.
+
+        Returns
+        -------
+        dict
+            ``{"ensemble": {"values": ..., "seeds": ..., "confidence": ...}}``.
+        """
         return {"ensemble": {"values": list(self.values), "seeds": list(self.seeds),
                              "confidence": self.confidence}}
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> "Ensemble":
+        """The ensemble of a :meth:`to_json` record.
+
+        Parameters
+        ----------
+        data : dict
+            ``{"ensemble": {...}}`` as :meth:`to_json` wrote it.
+
+        Returns
+        -------
+        Ensemble
+            Equal to the one written.
+        """
         body = data["ensemble"]
         return cls(tuple(body["values"]), tuple(body["seeds"]), body.get("confidence", DEFAULT_CONFIDENCE))
 
     @staticmethod
     def is_json(data: Any) -> bool:
+        """Whether ``data`` is an ensemble's JSON record (:meth:`to_json`).
+
+        Parameters
+        ----------
+        data : object
+            A stored value.
+
+        Returns
+        -------
+        bool
+            True for a dict with the single key "ensemble".
+        """
         return isinstance(data, dict) and set(data) == {"ensemble"} and isinstance(data["ensemble"], dict)

@@ -57,7 +57,8 @@ from ..allan import avar_arw, avar_bias_instability_flat, avar_rrw
 from ..allan import AllanResult, allan_deviation
 from ..sim.errors import FogSpec, simulate_gyro_error
 from ..sim.fog import FogDesign
-from .answers import judge, read_answer
+from ..language import language
+from .answers import feedback_text, judge, read_answer
 
 __all__ = ["Exercise", "Feedback", "Sheet", "EXERCISES", "SHEETS", "READOFF_GYRO", "STATUSES", "QUANTITY_UNITS",
            "check", "describe", "show", "format_answer", "parse_answer", "exercise", "readoff_curve",
@@ -84,7 +85,18 @@ def _factor(unit: str) -> float:
 
 
 def unit_factors(quantity: str) -> dict[str, float]:
-    """``{unit: SI factor}`` of ``quantity``'s units, SI first (what :func:`read_answer` accepts)."""
+    """``{unit: SI factor}`` of ``quantity``'s units, SI first (what :func:`read_answer` accepts).
+
+    Parameters
+    ----------
+    quantity : str
+        A key of :data:`QUANTITY_UNITS`.
+
+    Returns
+    -------
+    dict of str to float
+        The factors.
+    """
     return {u: _factor(u) for u in QUANTITY_UNITS[quantity]}
 
 
@@ -97,7 +109,17 @@ def _quantity_of(unit: str) -> str | None:
 
 @dataclass(frozen=True)
 class Feedback:
-    """What :func:`check` tells the student (``bool(feedback)`` is True only when right)."""
+    """What :func:`check` tells the student (``bool(feedback)`` is True only when right).
+
+    Attributes
+    ----------
+    exercise : str
+        The exercise id.
+    status : str
+        "right", "sign", "close", "wrong" or "unreadable".
+    message : str
+        The text shown.
+    """
 
     exercise: str
     status: str
@@ -114,16 +136,49 @@ class Feedback:
 class Exercise:
     """One checked exercise.
 
-    ``compute(inputs)`` returns the expected value in SI (a number, or a vector) from its sheet's
-    inputs; ``sheet`` is the exercise notebook (:data:`SHEETS`) and ``answer`` the variable the answer
-    cell assigns. ``quantity`` is a key of :data:`QUANTITY_UNITS`; ``rel_tol`` the accepted relative
-    error (read-off exercises get 10–15 %, computed ones 1–2 %), or ``abs_tol`` (SI) an absolute one;
-    ``period`` nonzero compares modulo it (2π for a heading); ``sign`` is ``"signed"`` or ``"either"``
-    (the sign is a convention: both accepted) and ``sign_note`` states the convention. A vector
-    answer has ``size(inputs)`` values, named ``names``, compared by its norm (``mode="norm"``) or
-    component by component (``"each"``). ``derivation`` (non-empty for a *derivation item*) states the
-    result the student derives by hand in the notebook's written cell before computing the number; its
-    model solution works from that result, not from the library function that makes the key.
+    Attributes
+    ----------
+    id : str
+        "ch1.read-arw"-style identifier.
+    notebook : str
+        The chapter notebook the exercise belongs to.
+    question : str
+        The question as the student reads it.
+    quantity : str
+        A key of :data:`QUANTITY_UNITS` (which units an answer may use).
+    compute : callable
+        ``compute(inputs)`` returns the expected value in SI (a number, or a vector) from its sheet's inputs.
+    rel_tol : float
+        Accepted relative error, in (0, 1) (read-off exercises get 10–15 %, computed ones 1–2 %).
+    hint : str
+        A hint shown with a wrong answer.
+    sheet : str
+        The exercise notebook (:data:`SHEETS`).
+    answer : str
+        The variable the answer cell assigns.
+    size : int or callable
+        Number of values of a vector answer, or ``size(inputs)``.
+    abs_tol : float
+        An absolute tolerance (SI), used instead of ``rel_tol`` when nonzero.
+    period : float
+        Nonzero: compare modulo it (2π for a heading).
+    sign : {"signed", "either"}
+        "either" when the sign is a convention (both accepted).
+    sign_note : str
+        States that convention.
+    mode : {"norm", "each"}
+        A vector is compared by its norm or component by component.
+    names : tuple of str
+        Names of a vector's components.
+    derivation : str
+        Non-empty for a *derivation item*: the result the student derives by hand in the notebook's written
+        cell before computing the number; its model solution works from that result, not from the library
+        function that makes the key.
+
+    Raises
+    ------
+    ValueError
+        For a malformed id, an unknown quantity, ``rel_tol`` outside (0, 1), or an unknown sign or mode.
     """
 
     id: str
@@ -156,15 +211,48 @@ class Exercise:
                              f"{self.mode!r}")
 
     def inputs(self, inputs: Mapping | None = None) -> Mapping:
-        """``inputs``, or the self-study inputs of this exercise's sheet."""
+        """``inputs``, or the self-study inputs of this exercise's sheet.
+
+        Parameters
+        ----------
+        inputs : mapping, optional
+            The sheet's inputs; default the self-study inputs.
+
+        Returns
+        -------
+        mapping
+            The inputs used.
+        """
         return SHEETS[self.sheet].defaults if inputs is None else inputs
 
     def n_values(self, inputs: Mapping | None = None) -> int:
-        """How many values the answer has for ``inputs`` (1: a single value)."""
+        """How many values the answer has for ``inputs`` (1: a single value).
+
+        Parameters
+        ----------
+        inputs : mapping, optional
+            The sheet's inputs; default the self-study inputs.
+
+        Returns
+        -------
+        int
+            The number of values.
+        """
         return self.size(self.inputs(inputs)) if callable(self.size) else self.size
 
     def key(self, inputs: Mapping | None = None) -> tuple[float, ...]:
-        """The expected answer for ``inputs`` (default: the self-study inputs), SI, as a tuple of floats."""
+        """The expected answer for ``inputs``, SI.
+
+        Parameters
+        ----------
+        inputs : mapping, optional
+            The sheet's inputs; default the self-study inputs.
+
+        Returns
+        -------
+        tuple of float
+            The key.
+        """
         inputs = self.inputs(inputs)
         value = np.atleast_1d(np.asarray(self.compute(inputs), dtype=float)).ravel()
         if value.size != self.n_values(inputs) or not np.all(np.isfinite(value)) or not np.any(value):
@@ -179,31 +267,75 @@ class Exercise:
 
     @property
     def units(self) -> tuple[str, ...]:
+        """The units an answer may be written in (:data:`QUANTITY_UNITS` of the quantity), SI first."""
         return QUANTITY_UNITS[self.quantity]
 
     @property
     def unit_factors(self) -> dict[str, float]:
+        """``{unit: SI factor}`` of the accepted units (:func:`unit_factors`)."""
         return unit_factors(self.quantity)
 
-    def tolerance_text(self) -> str:
-        """"within 2 %" or, for an absolute tolerance, "within 0.2 deg"."""
+    def tolerance_text(self, lang: str = "en") -> str:
+        """"within 2 %" or, for an absolute tolerance, "within 0.2 deg".
+
+        Parameters
+        ----------
+        lang : {"en", "zh"}
+            Language of the text.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         if self.abs_tol:
             unit = "deg" if self.quantity == "angle" else self.units[0]
-            return f"within {self.abs_tol / _factor(unit):g} {unit}"
-        return f"within {100 * self.rel_tol:g} %"
+            return feedback_text("within-abs", lang, value=self.abs_tol / _factor(unit), unit=unit)
+        return feedback_text("within-rel", lang, value=100 * self.rel_tol)
 
     def verdict(self, values: tuple[float, ...], inputs: Mapping | None = None) -> str:
-        """:func:`fogbook.book.answers.judge` of SI ``values`` against the key of ``inputs``."""
+        """:func:`fogbook.book.answers.judge` of SI ``values`` against the key of ``inputs``.
+
+        Parameters
+        ----------
+        values : tuple of float
+            The answer in SI.
+        inputs : mapping, optional
+            The sheet's inputs; default the self-study inputs.
+
+        Returns
+        -------
+        str
+            "right", "sign", "close" or "wrong".
+        """
         return judge(tuple(float(v) for v in values), self.key(inputs), self.rel_tol, self.abs_tol, self.period,
                      self.sign, self.mode)
 
 
 def parse_answer(answer, quantity: str, size: int | None = 1):
-    """``(value_SI, unit)`` of an answer: a number (SI, unit None), ``"<number> <unit>"``, or for
-    ``size`` > 1 a sequence (the value is then an array).
+    """``(value_SI, unit)`` of an answer.
 
-    Raises ``ValueError`` for an answer that cannot be read (None, a type that is not a number, text
-    without a number, the wrong number of values) or a unit that is not a unit of ``quantity``.
+    Parameters
+    ----------
+    answer : number, str or sequence
+        A number (SI, unit None), ``"<number> <unit>"``, or for ``size`` > 1 a sequence.
+    quantity : str
+        A key of :data:`QUANTITY_UNITS`.
+    size : int or None
+        Number of values (None: any).
+
+    Returns
+    -------
+    value : float or numpy.ndarray
+        The answer in SI (an array for ``size`` > 1).
+    unit : str or None
+        The unit it was written in.
+
+    Raises
+    ------
+    ValueError
+        For an answer that cannot be read (None, a type that is not a number, text without a number, the
+        wrong number of values) or a unit that is not a unit of ``quantity``.
     """
     values, unit = read_answer(answer, unit_factors(quantity), size)
     return (values[0] if size == 1 else np.array(values)), unit
@@ -217,41 +349,75 @@ def _given_text(answer, values, unit, si: str) -> str:
 
 
 def check(exercise_id: str, answer) -> Feedback:
-    """Check ``answer`` to exercise ``exercise_id`` against its self-study inputs; never reveals the
-    expected value. An answer that cannot be read gives ``unreadable`` feedback saying why; an unknown
-    ``exercise_id`` is a ``ValueError``."""
+    """Check ``answer`` to exercise ``exercise_id`` against its self-study inputs; never reveals the expected value.
+
+    An answer that cannot be read gives ``unreadable`` feedback saying why.
+
+    Parameters
+    ----------
+    exercise_id : str
+        The exercise.
+    answer : number, str or sequence
+        The student's answer (SI number, or "value unit").
+
+    Returns
+    -------
+    Feedback
+        The verdict and its message.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``exercise_id``.
+    """
     ex = exercise(exercise_id)
+    lang = language()      # the feedback's language: the edition's (fogbook.language)
     size = ex.n_values()
     try:
         values, unit = read_answer(answer, ex.unit_factors, size, ex.names)
     except ValueError as err:
         status = "check-units" if "is not a unit of this quantity" in str(err) else "unreadable"
-        return Feedback(ex.id, status, str(err))
+        return Feedback(ex.id, status, feedback_text("unreadable", lang, detail=err))
     given = _given_text(answer, values, unit, ex.units[0])
     verdict = ex.verdict(values)
-    hint = f" Hint: {ex.hint}" if ex.hint else ""
+    hint = feedback_text("hint", lang, hint=ex.hint) if ex.hint else ""
     if verdict == "right":
-        note = f" Sign: {ex.sign_note}." if ex.sign == "either" and ex.sign_note else ""
-        return Feedback(ex.id, "right", f"{given}: right ({ex.tolerance_text()}).{note}")
+        note = feedback_text("sign-note", lang, sign_note=ex.sign_note) if ex.sign == "either" and ex.sign_note else ""
+        return Feedback(ex.id, "right", feedback_text("right", lang, given=given, tolerance=ex.tolerance_text(lang),
+                                                      note=note))
     if verdict == "sign":
-        return Feedback(ex.id, "sign", f"{given}: the size is right but the sign is not — "
-                                       f"{ex.sign_note or 'check the sign convention'}.")
+        return Feedback(ex.id, "sign", feedback_text("sign", lang, given=given, sign_note=ex.sign_note
+                                                     or feedback_text("sign-default", lang)))
     raw = [v / _factor(unit or ex.units[0]) for v in values]       # the numbers as typed
     for other in ex.units:
         if other != (unit or ex.units[0]) and ex.verdict(tuple(r * _factor(other) for r in raw)) in ("right", "sign"):
             typed = f"{raw[0]:g}" if len(raw) == 1 else "[" + ", ".join(f"{r:g}" for r in raw) + "]"
-            return Feedback(ex.id, "check-units", f"{given}: the number looks right but the unit does not — "
-                                                  f"which unit did you compute in? Give it, e.g. '{typed} <unit>'.")
+            return Feedback(ex.id, "check-units", feedback_text("check-units", lang, given=given, typed=typed))
     if verdict == "close":
-        return Feedback(ex.id, "close", f"{given}: close, but outside the tolerance ({ex.tolerance_text()}) — "
-                                        "check your read-off or rounding." + hint)
-    return Feedback(ex.id, "wrong", f"{given}: not right." + hint)
+        return Feedback(ex.id, "close", feedback_text("close", lang, given=given, tolerance=ex.tolerance_text(lang),
+                                                      hint=hint))
+    return Feedback(ex.id, "wrong", feedback_text("wrong", lang, given=given, hint=hint))
 
 
 def describe(exercise_id: str, answer, size: int | None = None) -> str:
-    """How ``answer`` is read for exercise ``exercise_id`` (its value in SI, its unit), without judging
-    it: the visible part of a graded test cell, whose points come from hidden tests. ``size`` is the
-    number of values the answer must have (default: as in the self-study inputs)."""
+    """How ``answer`` is read for exercise ``exercise_id`` (its value in SI, its unit), without judging it.
+
+    The visible part of a graded test cell, whose points come from hidden tests.
+
+    Parameters
+    ----------
+    exercise_id : str
+        The exercise.
+    answer : number, str or sequence
+        The student's answer.
+    size : int, optional
+        Number of values the answer must have (default: as in the self-study inputs).
+
+    Returns
+    -------
+    str
+        The reading, or why it cannot be read.
+    """
     ex = exercise(exercise_id)
     try:
         values, unit = read_answer(answer, ex.unit_factors, ex.n_values() if size is None else size, ex.names)
@@ -264,7 +430,22 @@ def describe(exercise_id: str, answer, size: int | None = None) -> str:
 
 
 def format_answer(value, unit: str | None = None, digits: int = 4) -> str:
-    """``value`` (a number in SI, a unit string, a vector) as text in ``unit``; never raises."""
+    """``value`` (a number in SI, a unit string, a vector) as text in ``unit``; never raises.
+
+    Parameters
+    ----------
+    value : number, str, sequence or array
+        The value.
+    unit : str, optional
+        Unit to write it in; default SI.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     quantity = _quantity_of(unit) if unit else None
     try:
         if quantity is None and isinstance(value, str):
@@ -281,9 +462,19 @@ def format_answer(value, unit: str | None = None, digits: int = 4) -> str:
 
 
 def show(value, unit: str | None = None, digits: int = 4) -> None:
-    """Print ``value`` — a number in SI, a string with a unit, a list or array — in ``unit`` (e.g.
-    ``show(T_max, "ms")``, ``show("590 us", "ms")``), to ``digits`` significant digits. It never raises:
-    what it cannot read it prints as it is, with the reason."""
+    """Print ``value`` in ``unit`` (e.g. ``show(T_max, "ms")``, ``show("590 us", "ms")``).
+
+    It never raises: what it cannot read it prints as it is, with the reason.
+
+    Parameters
+    ----------
+    value : number, str, sequence or array
+        A number in SI, a string with a unit, a list or array.
+    unit : str, optional
+        Unit to print in; default SI.
+    digits : int
+        Significant digits.
+    """
     print(format_answer(value, unit, digits))
 
 
@@ -316,11 +507,21 @@ def _lit(x) -> str:
 class Sheet:
     """The inputs of one exercise notebook.
 
-    ``defaults`` are the self-study inputs; ``draw(rng)`` returns a graded course's inputs (every key
-    of the sheet then differs from its self-study key by more than three times its tolerance, which
-    :func:`fogbook.book.coursedir.variant` checks); ``cells`` maps each locked *given* cell (by its
-    nbgrader ``grade_id``) to a function ``(inputs, course) -> source``: the cell's code, stating the
-    inputs (``course`` True: the wording of a graded course).
+    Attributes
+    ----------
+    id : str
+        The sheet's name (:data:`SHEETS`).
+    notebook : str
+        The exercise notebook.
+    defaults : mapping
+        The self-study inputs.
+    draw : callable
+        ``draw(rng)`` returns a graded course's inputs (every key of the sheet then differs from its
+        self-study key by more than three times its tolerance, which :func:`fogbook.book.coursedir.variant`
+        checks).
+    cells : mapping
+        Each locked *given* cell (by its nbgrader ``grade_id``) → a function ``(inputs, course) -> source``:
+        the cell's code, stating the inputs (``course`` True: the wording of a graded course).
     """
 
     id: str
@@ -330,7 +531,22 @@ class Sheet:
     cells: Mapping[str, Callable[[Mapping, bool], str]] = field(repr=False)
 
     def given_source(self, grade_id: str, inputs: Mapping | None = None, *, course: bool = False) -> str:
-        """Source of given cell ``grade_id`` for ``inputs`` (default: the self-study inputs)."""
+        """Source of given cell ``grade_id`` for ``inputs``.
+
+        Parameters
+        ----------
+        grade_id : str
+            The cell's nbgrader id.
+        inputs : mapping, optional
+            The sheet's inputs; default the self-study inputs.
+        course : bool
+            Word it for a graded course.
+
+        Returns
+        -------
+        str
+            The cell's code.
+        """
         return self.cells[grade_id](self.defaults if inputs is None else inputs, course)
 
 
@@ -346,7 +562,9 @@ def _head(course: bool, extra: str = "") -> str:
 
 def _ch0_draw(rng: np.random.Generator) -> dict:
     body, (radius, gravity) = list(_BODIES.items())[int(rng.integers(0, len(_BODIES)))]
-    return {"lat_deg": _step(rng, 20.0, 65.0, 0.001), "body": body, "R_m": radius, "g_ms2": gravity}
+    return {"lat_deg": _step(rng, 20.0, 65.0, 0.001), "body": body, "R_m": radius, "g_ms2": gravity,
+            "lat_b_deg": _step(rng, 20.0, 65.0, 1.0), "eps_b": _log_uniform(rng, 0.002, 0.05),
+            "t_b_h": float(rng.choice([0.5, 0.75, 1.0]))}
 
 
 #: bodies whose Schuler period a graded course may ask for: mean radius (m), surface gravity (m/s²)
@@ -371,6 +589,16 @@ def _ch0_given2(p: Mapping, course: bool) -> str:
             f"R_m = {_lit(p['R_m'])}        # m\ng_ms2 = {_lit(p['g_ms2'])}        # m/s²")
 
 
+def _ch0_given3(p: Mapping, course: bool) -> str:
+    return (f"{_head(course, 'a static INS, vertical channel held, no error but the east gyro bias')}\n"
+            f"lat_b_deg = {_lit(p['lat_b_deg'])}        # latitude, deg N\n"
+            f"eps_b = {_lit(p['eps_b'])}        # 1σ of the east gyro's random turn-on bias, deg/h\n"
+            f"t_b_h = {_lit(p['t_b_h'])}        # time since the start of navigation, h\n"
+            "lat_b = units.to_si(lat_b_deg, 'deg')\n"
+            "RM_b = float(earth.radii(lat_b)[0])          # meridian radius of curvature R_M, m\n"
+            "g_b = float(earth.normal_gravity(lat_b))     # normal gravity, m/s²")
+
+
 def _ch0_earth_rate(p: Mapping) -> np.ndarray:
     return earth.earth_rate_n(units.to_si(p["lat_deg"], "deg"))
 
@@ -379,6 +607,18 @@ def _ch0_schuler(p: Mapping) -> float:
     if p["body"] == "Earth":
         return ins_errors.named_periods(units.to_si(p["lat_schuler_deg"], "deg")).schuler
     return 2 * math.pi * math.sqrt(p["R_m"] / p["g_ms2"])
+
+
+def _ch0_bias_latitude(p: Mapping) -> float:
+    """1σ latitude error after t_b_h of a static INS (vertical channel held) whose only error is a random
+    constant east gyro bias of 1σ eps_b: the bias state carried through the 15-state φ-angle model with
+    Earth rate, x(t) = e^{Ft} x(0), linear in the bias (Book §4.1; the covariance model of notebook 06b)."""
+    lat = units.to_si(p["lat_b_deg"], "deg")
+    F = ins_errors.error_dynamics(lat, vertical="fixed")
+    x0 = np.zeros(ins_errors.STATE.size)
+    x0[ins_errors.STATE.index("eps_x")] = units.to_si(p["eps_b"], "deg/h")     # body x points east (C_bn = I)
+    x = ins_errors.expm_small(F * 3600.0 * p["t_b_h"]) @ x0
+    return abs(float(x[ins_errors.STATE.index("dlat")]))
 
 
 # ------------------------------------------------------------------------------ ch1: FOG random error
@@ -390,9 +630,24 @@ _READOFF_FS, _READOFF_SECONDS, _READOFF_SEED = 10.0, 40_000.0, 2024
 
 def readoff_curve(arw_deg_sqrt_h: float | None = None, bias_instability_deg_h: float | None = None,
                   seed: int = _READOFF_SEED) -> AllanResult:
-    """The Allan deviation a student reads N and B off (exercise ``ch1.read-arw`` / ``ch1.read-bias``):
-    a simulated static record of a gyro with angle random walk ``arw_deg_sqrt_h`` and bias instability
-    ``bias_instability_deg_h`` (default :data:`READOFF_GYRO`), 40,000 s at 10 Hz, seed ``seed``."""
+    """The Allan deviation a student reads N and B off (exercise ``ch1.read-arw`` / ``ch1.read-bias``).
+
+    A simulated static record of the gyro, 40,000 s at 10 Hz.
+
+    Parameters
+    ----------
+    arw_deg_sqrt_h : float, optional
+        Angle random walk (deg/sqrt(h)); default :data:`READOFF_GYRO`'s.
+    bias_instability_deg_h : float, optional
+        Bias instability (deg/h); default :data:`READOFF_GYRO`'s.
+    seed : int
+        Seed of the record.
+
+    Returns
+    -------
+    fogbook.allan.AllanResult
+        The Allan curve.
+    """
     gyro = READOFF_GYRO if arw_deg_sqrt_h is None and bias_instability_deg_h is None else FogSpec(
         arw_deg_sqrt_h=READOFF_GYRO.arw_deg_sqrt_h if arw_deg_sqrt_h is None else arw_deg_sqrt_h,
         bias_instability_deg_h=(READOFF_GYRO.bias_instability_deg_h if bias_instability_deg_h is None
@@ -513,12 +768,15 @@ def _ch2_given2(p, course):
 def _ch2_given3(p, course):
     return (f"{_head(course)}\nlat_ins_deg = {_lit(p['lat_ins_deg'])}    # latitude of the static INS, deg N\n"
             f"N_ins = {_lit(p['N_ins'])}          # angle random walk of every gyro, deg/√h\n"
-            f"t_ins_h = {_lit(p['t_ins_h'])}          # time since alignment, h")
+            f"t_ins_h = {_lit(p['t_ins_h'])}          # time since alignment, h\n"
+            "lat_ins = units.to_si(lat_ins_deg, 'deg')\n"
+            "R_M, R_N = (float(r) for r in earth.radii(lat_ins))    # meridian, prime-vertical radius, m\n"
+            "g_ins = float(earth.normal_gravity(lat_ins))            # normal gravity, m/s²")
 
 
 def _ch2_given4(p, course):
     return (f"{_head(course, 'with lat_ins_deg and t_ins_h of exercise 2.3')}\n"
-            f"radial_m = {_lit(p['radial_m'])}      # allowed 1σ radial horizontal error √(σ_E² + σ_N²), m"
+            f"radial_m = {_lit(p['radial_m'])}      # allowed 1σ radial (DRMS) horizontal error √(σ_E² + σ_N²), m"
             + ("  (1 nmi)" if p["radial_m"] == 1852.0 else ""))
 
 
@@ -755,8 +1013,24 @@ NF_HEADING_DEG, NF_BIAS_DEG_H = 37.0, 0.5
 
 def nf_readings_deg_h(latitude_deg: float = NF_LATITUDE_DEG, heading_deg: float = NF_HEADING_DEG,
                       bias_deg_h: float = NF_BIAS_DEG_H) -> tuple[float, ...]:
-    """Mean readings m_j = Omega_N sin(psi + phi_j + 90 deg) + bias of the forward gyro (deg/h) at the four
-    positions, the north finder's model (fogbook.northfinder) with no other error, rounded to 1e-4 deg/h."""
+    """Mean readings m_j = Omega_N sin(psi + phi_j + 90 deg) + bias of the forward gyro (deg/h) at four positions.
+
+    The north finder's model (fogbook.northfinder) with no other error, rounded to 1e-4 deg/h.
+
+    Parameters
+    ----------
+    latitude_deg : float
+        Latitude (deg).
+    heading_deg : float
+        Heading psi (deg).
+    bias_deg_h : float
+        Gyro bias (deg/h).
+
+    Returns
+    -------
+    tuple of float
+        The four readings (deg/h).
+    """
     om_n = units.EARTH_RATE * math.cos(units.to_si(latitude_deg, "deg"))
     psi = units.to_si(heading_deg, "deg")
     return tuple(round(units.from_si(om_n * math.sin(psi + units.to_si(p, "deg") + math.pi / 2), "deg/h")
@@ -771,7 +1045,8 @@ def _ch7_draw(rng):
             break
     return {"lat_nf_deg": lat, "heading_deg": heading, "bias_nf": bias,
             "readings": nf_readings_deg_h(lat, heading, bias), "N_nf": _log_uniform(rng, 0.002, 0.05),
-            "dwell_s": float(rng.choice([30.0, 120.0, 300.0])), "N_dwell": n_d, "K_dwell": k_d}
+            "dwell_s": float(rng.choice([30.0, 120.0, 300.0])), "N_dwell": n_d, "K_dwell": k_d,
+            "P_idx": int(rng.choice([3, 5, 8, 12])), "sigma_idx_arcsec": _log_uniform(rng, 2.0, 60.0)}
 
 
 def _ch7_given1(p, course):
@@ -789,6 +1064,22 @@ def _ch7_given2(p, course):
 def _ch7_given3(p, course):
     return (f"{_head(course)}\nN_dwell = {_lit(p['N_dwell'])}      # angle random walk, deg/√h\n"
             f"K_dwell = {_lit(p['K_dwell'])}        # rate random walk, deg/h/√h")
+
+
+def _ch7_given4(p, course):
+    return (f"{_head(course, 'with lat_nf_deg above; two orthogonal gyros')}\n"
+            f"P_idx = {int(p['P_idx'])}        # table positions, equally spaced 360°/P apart\n"
+            f"sigma_idx_arcsec = {_lit(p['sigma_idx_arcsec'])}    # 1σ random index error of each stop, "
+            "independent, arcsec")
+
+
+def _ch7_index_noise(p) -> float:
+    """The ``index_noise`` term of the north-finder budget (σ √Σ c_j², c_j of index_weights) for P equally
+    spaced positions, two gyros (Book §7.2)."""
+    pos = 2 * math.pi * np.arange(int(p["P_idx"])) / int(p["P_idx"])
+    errors = northfinder.NorthFinderErrors(index_noise=units.to_si(p["sigma_idx_arcsec"], "arcsec"))
+    return northfinder.error_budget(pos, units.to_si(p["heading_deg"], "deg"), units.to_si(p["lat_nf_deg"], "deg"),
+                                    60.0, errors).index_noise
 
 
 def _ch7_heading(p) -> float:
@@ -815,8 +1106,8 @@ def _ch7_dwell(p) -> float:
 
 SHEETS: dict[str, Sheet] = {s.id: s for s in [
     Sheet("ch0", "ch0-Foundations-and-Navigation-Exercises",
-          {"lat_deg": 34.246, "body": "Earth", "lat_schuler_deg": 34.0}, _ch0_draw,
-          {"given1": _ch0_given1, "given2": _ch0_given2}),
+          {"lat_deg": 34.246, "body": "Earth", "lat_schuler_deg": 34.0, "lat_b_deg": 34.0, "eps_b": 0.01,
+           "t_b_h": 1.0}, _ch0_draw, {"given1": _ch0_given1, "given2": _ch0_given2, "given3": _ch0_given3}),
     Sheet("ch1", "ch1-FOG-Random-Error-Exercises",
           {"L_m": 1000.0, "D_m": 0.08, "wavelength_nm": 1550.0, "arw_read": READOFF_GYRO.arw_deg_sqrt_h,
            "bias_read": READOFF_GYRO.bias_instability_deg_h, "seed_read": _READOFF_SEED, "N_white": 0.02,
@@ -842,8 +1133,9 @@ SHEETS: dict[str, Sheet] = {s.id: s for s in [
           {"given1": _ch6_given1, "given3": _ch6_given3, "given5": _ch6_given5, "given6": _ch6_given6}),
     Sheet("ch7", "ch7-North-Finder-Exercises",
           {"lat_nf_deg": NF_LATITUDE_DEG, "heading_deg": NF_HEADING_DEG, "bias_nf": NF_BIAS_DEG_H,
-           "readings": nf_readings_deg_h(), "N_nf": 0.01, "dwell_s": 60.0, "N_dwell": 0.005, "K_dwell": 0.3},
-          _ch7_draw, {"given1": _ch7_given1, "given2": _ch7_given2, "given3": _ch7_given3}),
+           "readings": nf_readings_deg_h(), "N_nf": 0.01, "dwell_s": 60.0, "N_dwell": 0.005, "K_dwell": 0.3,
+           "P_idx": 6, "sigma_idx_arcsec": 10.0},
+          _ch7_draw, {"given1": _ch7_given1, "given2": _ch7_given2, "given3": _ch7_given3, "given4": _ch7_given4}),
 ]}
 
 _CONING_SIGN = ("coning_drift returns the drift about the cone axis with its sign (positive = over-rotation; this "
@@ -861,6 +1153,15 @@ def _exercises() -> dict[str, Exercise]:
           "Schuler period 2π√(R/g) for the radius R_m and gravity g_ms2 given (self-study: Earth at 34° N).",
           "time", _ch0_schuler, 0.01, "2π√(R/g).", sheet="ch0", answer="T_s", sign_note="a period is positive",
           derivation="δv' = −g φ, φ' = δv/R: δv'' = −(g/R) δv, ω_s = √(g/R), T = 2π√(R/g)"),
+        E("ch0.bias-latitude-error", "06b-INS-Error-Model-and-GNSS",
+          "1σ latitude error δL after t_b_h of a static INS at lat_b_deg whose only error is a random turn-on bias "
+          "of 1σ eps_b on the east gyro (self-study: 34° N, 0.01 °/h, 1 h) — derive it first; the Earth-rate terms "
+          "may be dropped (over an hour they move it by under 2 %).", "angle", _ch0_bias_latitude, 0.03,
+          "with Ω = 0 the north channel is φ_E' = −δv_N/R_M − ε_E, δv_N' = g φ_E, δL' = δv_N/R_M: "
+          "what does (φ_E + δL)' equal?", sheet="ch0", answer="sigma_lat",
+          sign_note="a standard deviation is positive",
+          derivation="(φ_E + δL)' = −ε_E, φ_E = −(ε_E/ω_s) sin ω_s t: δL = −ε_E (t − sin(ω_s t)/ω_s), "
+                     "σ_δL = σ_ε (t − sin(ω_s t)/ω_s), ω_s = √(g/R_M)"),
         E("ch1.sagnac-scale-factor", "01-FOG-Error-Sources",
           "Sagnac scale factor 2πLD/(λc) of the coil given (self-study: 1000 m, 8 cm, 1550 nm), in s.",
           "time", _ch1_sagnac, 0.01, "the phase per unit rate: radians of phase per rad/s.", sheet="ch1",
@@ -906,16 +1207,23 @@ def _exercises() -> dict[str, Exercise]:
           sheet="ch2", answer="t_star", derivation="N √t = ε t: t* = (N/ε)²"),
         E("ch2.static-heading-1h", "05-Angle-Random-Walk",
           "1σ heading error of a static INS at lat_ins_deg after t_ins_h, ARW N_ins on all gyros "
-          "(self-study: 45° N, 1 h, 0.01 °/√h).", "angle", _ch2_heading, 0.03,
-          "not just N √t: the east velocity error feeds the heading through the transport-rate error "
-          "(tan L / R) δv_E — use fogbook.arw.static_error_sigma, or integrate the error equations.",
-          sheet="ch2", answer="sigma_psi", sign_note="a standard deviation is positive"),
+          "(self-study: 45° N, 1 h, 0.01 °/√h) — derive it first; the Earth-rate terms of the error equations may be "
+          "dropped (over two hours they move it by under 0.5 %).", "angle", _ch2_heading,
+          0.03, "not just N √t: with Ω = 0, φ_U' = tan L δv_E / R_N − w_U = tan L p_E' / R_N − w_U, and the east "
+          "position p_E is the Schuler loop's response to the north gyro's noise, independent of w_U.",
+          sheet="ch2", answer="sigma_psi", sign_note="a standard deviation is positive",
+          derivation="σ_ψ² = N² [t + tan²L I(t)], I(t) = ∫₀ᵗ (1 − cos ω_s u)² du = 3t/2 − 2 sin(ω_s t)/ω_s + "
+                     "sin(2ω_s t)/(4ω_s), ω_s = √(g/R_N)"),
         E("ch2.required-arw-1nmi", "05-Angle-Random-Walk",
           "ARW the gyros may have (white noise only) for a static INS at lat_ins_deg to keep its 1σ radial "
-          "horizontal position error √(σ_E² + σ_N²) within radial_m after t_ins_h (self-study: 45° N, 1 nmi, 1 h).",
+          "horizontal position error √(σ_E² + σ_N²) (both axes together, not one axis) within radial_m after "
+          "t_ins_h (self-study: 45° N, 1 nmi, 1 h) — derive it first, Earth-rate terms dropped as in 2.3.",
           "arw", _ch2_required, 0.03,
-          "the errors are linear in N: compute σ_position for N = 1 and scale; radial means √(σ_E² + σ_N²), "
-          "not one axis.", sheet="ch2", answer="N_max"),
+          "each level channel's position is R (1 − cos ω_s u) times the gyro noise u seconds ago; radial means "
+          "√(σ_E² + σ_N²), both axes together, not one axis.", sheet="ch2", answer="N_max",
+          sign_note="an ARW coefficient is positive",
+          derivation="σ_E² = N² R_N² I_N(t), σ_N² = N² R_M² I_M(t) (I of exercise 2.3 with ω = √(g/R)): "
+                     "N_max = r / √(R_N² I_N + R_M² I_M)"),
         E("ch7.heading-four-positions", "12-North-Finder",
           "Heading from the four mean readings m_deg_h of one forward gyro at 0/90/180/270°.",
           "angle", _ch7_heading, 0.005, "differences of readings 180° apart cancel the bias; atan2 picks the quadrant.",
@@ -931,6 +1239,14 @@ def _exercises() -> dict[str, Exercise]:
           "(self-study: 0.005 °/√h, 0.3 °/h/√h).", "time", _ch7_dwell, 0.05,
           "minimise σ²(τ) = N²/τ + K²τ/3 (eqs. 1-4 and 1-8).", sheet="ch7", answer="T_best",
           derivation="d/dτ (N²/τ + K²τ/3) = 0: τ* = √3 N/K"),
+        E("ch7.index-noise", "12-North-Finder",
+          "1σ heading error of two orthogonal gyros in P_idx equally spaced positions from independent random index "
+          "errors of 1σ sigma_idx_arcsec, one per stop (self-study: 6 positions, 10″) — derive the weights first.",
+          "angle", _ch7_index_noise, 0.02,
+          "an index error δφ_j makes the two readings at stop j those of the heading ψ + δφ_j; a common δφ at every "
+          "stop is a heading change δφ.", sheet="ch7", answer="sigma_idx_psi",
+          sign_note="a standard deviation is positive",
+          derivation="δψ = Σ c_j δφ_j, Σ c_j = 1 and by symmetry c_j = 1/P: |c|² = 1/P, σ_ψ = σ_idx/√P"),
         E("ch5.gravity-cone-angle", "09-Dynamic-Self-Alignment",
           "Angle between the gravity vectors g(t1) and g(t2) in the inertial frame frozen at t1, dt_g_s apart, at "
           "lat5_deg (self-study: 34° N, 600 s) — derive it first.", "angle", _ch5_cone_angle, 0.01,
@@ -1002,7 +1318,23 @@ EXERCISES: dict[str, Exercise] = _exercises()
 
 
 def exercise(exercise_id: str) -> Exercise:
-    """The :class:`Exercise` ``exercise_id`` (its question, quantity and accepted units)."""
+    """The :class:`Exercise` ``exercise_id`` (its question, quantity and accepted units).
+
+    Parameters
+    ----------
+    exercise_id : str
+        The exercise.
+
+    Returns
+    -------
+    Exercise
+        The exercise.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``exercise_id``.
+    """
     if exercise_id not in EXERCISES:
         raise ValueError(f"unknown exercise {exercise_id!r}; known: {', '.join(sorted(EXERCISES))}")
     return EXERCISES[exercise_id]

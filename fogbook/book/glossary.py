@@ -12,7 +12,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from .paths import repo_root
+from .paths import resource
 
 __all__ = ["COLUMNS", "Term", "glossary_path", "load_glossary", "markdown_table", "html_table", "heading_terms"]
 
@@ -22,7 +22,25 @@ _CJK = re.compile(r"[\u3400-\u9fff]")
 
 @dataclass(frozen=True)
 class Term:
-    """One glossary row."""
+    """One glossary row.
+
+    Attributes
+    ----------
+    chinese : str
+        The Chinese term, as the book writes it.
+    english : str
+        Its English rendering.
+    symbol : str
+        Its symbol in the notebooks ("" when none).
+    si_unit : str
+        Its SI unit ("" when none).
+    quoted_unit : str
+        The unit it is usually quoted in (a datasheet unit such as deg/sqrt(h); "" when none).
+    notebook : str
+        The notebook (file stem) that teaches it ("" when none).
+    book_section : str
+        The book section it belongs to ("1.2.4"; "" when none).
+    """
 
     chinese: str
     english: str
@@ -34,11 +52,40 @@ class Term:
 
 
 def glossary_path() -> Path:
-    return repo_root() / "data" / "glossary.csv"
+    """Where the glossary is: the installed package's copy of ``data/glossary.csv``, else the checkout's.
+
+    Returns
+    -------
+    pathlib.Path
+        The CSV file.
+
+    Raises
+    ------
+    FileNotFoundError
+        If neither holds it (see :func:`fogbook.data.resource`).
+    """
+    return resource("data/glossary.csv")
 
 
 def load_glossary(path: str | Path | None = None) -> list[Term]:
-    """Read and check the glossary; a malformed row raises ``ValueError`` naming its line."""
+    """Read and check the glossary.
+
+    Parameters
+    ----------
+    path : path, optional
+        The CSV file; default ``data/glossary.csv``.
+
+    Returns
+    -------
+    list of Term
+        The rows in file order.
+
+    Raises
+    ------
+    ValueError
+        For a malformed row, naming its line: a wrong header or number of columns, a row without a Chinese
+        and an English term, or a duplicate term.
+    """
     path = Path(path) if path is not None else glossary_path()
     with path.open(encoding="utf-8", newline="") as fh:
         reader = csv.reader(fh)
@@ -70,7 +117,18 @@ _HEAD = ["中文", "English", "symbol", "SI unit", "unit quoted", "notebook", "b
 
 
 def markdown_table(terms: list[Term]) -> str:
-    """The glossary as a Markdown table (notebook name linked to the notebook)."""
+    """The glossary as a Markdown table (notebook name linked to the notebook).
+
+    Parameters
+    ----------
+    terms : list of Term
+        The rows (:func:`load_glossary`).
+
+    Returns
+    -------
+    str
+        The table, header row first.
+    """
     rows = ["| " + " | ".join(_HEAD) + " |", "|" + "---|" * len(_HEAD)]
     for t in terms:
         cells = _cells(t)
@@ -80,7 +138,20 @@ def markdown_table(terms: list[Term]) -> str:
 
 
 def html_table(terms: list[Term], *, link=lambda nb: f"notebooks/{nb}.html") -> str:
-    """The glossary as an HTML table fragment (notebook names linked with ``link``)."""
+    """The glossary as an HTML table fragment (notebook names linked with ``link``).
+
+    Parameters
+    ----------
+    terms : list of Term
+        The rows (:func:`load_glossary`).
+    link : callable
+        Notebook name → the URL its cell links to.
+
+    Returns
+    -------
+    str
+        A ``<table>`` element.
+    """
     head = "".join(f"<th>{html.escape(h)}</th>" for h in _HEAD)
     body = []
     for t in terms:
@@ -91,7 +162,18 @@ def html_table(terms: list[Term], *, link=lambda nb: f"notebooks/{nb}.html") -> 
 
 
 def heading_terms(markdown: str) -> list[str]:
-    """The Chinese parts of the Markdown headings in ``markdown`` (text after '·' or any CJK run)."""
+    """The Chinese parts of the Markdown headings in ``markdown`` (text after '·' or any CJK run).
+
+    Parameters
+    ----------
+    markdown : str
+        Markdown text (a notebook's cells joined).
+
+    Returns
+    -------
+    list of str
+        The Chinese terms of its headings, in order.
+    """
     parts = []
     for line in markdown.splitlines():
         if not line.lstrip().startswith("#"):

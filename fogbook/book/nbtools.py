@@ -36,6 +36,11 @@ def current_env_kernel_manager():
 
     Whatever ``python3`` kernelspec is installed for the user, notebooks then run with
     the environment that runs the tool (like nbval's ``--nbval-current-env``).
+
+    Returns
+    -------
+    jupyter_client.KernelManager
+        A manager whose kernel command runs ``sys.executable -m ipykernel_launcher``.
     """
     import ipykernel.kernelspec  # lazy: notebook tooling, only for running notebooks
     from jupyter_client import AsyncKernelManager  # lazy: notebook tooling, only for running notebooks
@@ -53,14 +58,29 @@ def execute_notebook(path: str | Path, *, timeout: int = 600, kernel_name: str |
                      env: dict[str, str] | None = None, nb=None, stderr=None):
     """Execute the notebook at ``path`` top to bottom in a fresh kernel; return the executed node.
 
-    The kernel's working directory is the notebook's folder. With ``kernel_name``
-    None the kernel is a Python kernel of the current interpreter (see
-    :func:`current_env_kernel_manager`); otherwise the named kernelspec is used.
-    ``env`` replaces the kernel's environment (default: this process's). ``nb``
-    may pass an already-read notebook node, which is then executed in place (so a
-    caller keeps the partly executed cells when a cell raises
-    ``nbclient.exceptions.CellExecutionError``). ``stderr`` (an open file)
-    receives the kernel process's own stderr (start-up warnings, crashes).
+    The kernel's working directory is the notebook's folder.
+
+    Parameters
+    ----------
+    path : path
+        The notebook file.
+    timeout : int
+        Per-cell timeout in seconds.
+    kernel_name : str, optional
+        A kernelspec to use; None runs a Python kernel of the current interpreter
+        (:func:`current_env_kernel_manager`).
+    env : dict of str to str, optional
+        Replaces the kernel's environment (default: this process's).
+    nb : nbformat.NotebookNode, optional
+        An already-read notebook node, executed in place (so a caller keeps the partly executed cells when
+        a cell raises ``nbclient.exceptions.CellExecutionError``).
+    stderr : file, optional
+        Receives the kernel process's own stderr (start-up warnings, crashes).
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The executed notebook.
     """
     import nbformat  # lazy: notebook tooling, only for running notebooks
     from nbclient import NotebookClient  # lazy: notebook tooling, only for running notebooks
@@ -83,8 +103,17 @@ def execute_notebook(path: str | Path, *, timeout: int = 600, kernel_name: str |
 def strip_outputs(nb):
     """Clear outputs and counts of every cell except the ``nbval-check-output`` cells.
 
-    Check cells keep their outputs and execution counts so that nbval can compare
-    them. Returns the same notebook node (modified in place).
+    Check cells keep their outputs and execution counts so that nbval can compare them.
+
+    Parameters
+    ----------
+    nb : nbformat.NotebookNode
+        The notebook, modified in place.
+
+    Returns
+    -------
+    nbformat.NotebookNode
+        The same node.
     """
     for cell in nb.cells:
         if cell.cell_type != "code":
@@ -107,7 +136,7 @@ def _is_executed(cell) -> bool:
 
 
 def hygiene_problems(path: str | Path) -> list[str]:
-    """Return a list of hygiene problems of the committed notebook at ``path`` (empty: clean).
+    """The hygiene problems of the committed notebook at ``path``.
 
     Checks: valid JSON notebook; no error outputs; outputs and execution counts only
     in check cells; no stored widget state; at least one check cell; check cells
@@ -115,6 +144,16 @@ def hygiene_problems(path: str | Path) -> list[str]:
     the executed code cells (so the notebook was run top to bottom in one fresh
     kernel; empty and ``skip-execution`` cells are not counted, as nbclient does
     not run them).
+
+    Parameters
+    ----------
+    path : path
+        The notebook file.
+
+    Returns
+    -------
+    list of str
+        One line per problem; empty when the notebook is clean.
     """
     import nbformat  # lazy: notebook tooling, only for running notebooks
 
@@ -159,6 +198,18 @@ def hygiene_problems(path: str | Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """``python -m fogbook.book.nbtools run-and-strip|check NOTEBOOK...``: run and strip notebooks, or check them.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Command-line arguments; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 1 when ``check`` found a problem, else 0 (a notebook that fails to run raises).
+    """
     parser = argparse.ArgumentParser(prog="python -m fogbook.book.nbtools")
     sub = parser.add_subparsers(dest="cmd", required=True)
     run = sub.add_parser("run-and-strip", help="execute in a fresh kernel, then strip for committing")

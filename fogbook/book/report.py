@@ -25,9 +25,31 @@ _GROUP_TITLES = {"book": "Verdicts on the book (source: book text or a section h
 
 def filter_records(records: Sequence[dict[str, Any]], *, notebooks: Sequence[str] = (),
                    verdicts: Sequence[str] = (), groups: Sequence[str] = ()) -> list[dict[str, Any]]:
-    """Claims whose notebook name contains one of ``notebooks`` (case-insensitive, e.g. "08"), whose
-    verdict is one of ``verdicts`` and whose group is one of ``groups`` (``"book"``, ``"fogbook"``,
-    ``"model-check"``); an empty selection does not filter, an unknown verdict or group is an error."""
+    """The claims whose notebook, verdict and group are among those asked for.
+
+    An empty selection does not filter.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Claim records of the ledger.
+    notebooks : sequence of str
+        Parts of notebook names (case-insensitive, e.g. "08").
+    verdicts : sequence of str
+        Verdicts to keep (one of :data:`VERDICTS` each).
+    groups : sequence of str
+        Groups to keep: ``"book"``, ``"fogbook"``, ``"model-check"``.
+
+    Returns
+    -------
+    list of dict
+        The records kept, in their order.
+
+    Raises
+    ------
+    ValueError
+        For an unknown verdict or group.
+    """
     for v in verdicts:
         if v not in VERDICTS:
             raise ValueError(f"verdict must be one of {VERDICTS}, got {v!r}")
@@ -76,8 +98,23 @@ def _block(rec: dict[str, Any], width: int) -> str:
 
 
 def format_wrapped(records: Sequence[dict[str, Any]], *, width: int = 100) -> str:
-    """Each claim as a wrapped block (verdict, notebook, section, source, statement, then its fields), in
-    three groups — verdicts on the book, fogbook's own conclusions, model checks — each with its tally."""
+    """Each claim as a wrapped block, in three groups with their tallies.
+
+    The groups are verdicts on the book, fogbook's own conclusions and model checks; each block gives the
+    verdict, notebook, section, source, statement, then its fields.
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Claim records of the ledger.
+    width : int
+        Line width to wrap to.
+
+    Returns
+    -------
+    str
+        The text, blocks separated by blank lines.
+    """
     if not records:
         return "no claims recorded"
     width = max(int(width), 40)
@@ -96,7 +133,18 @@ def _md(value: Any) -> str:
 
 
 def format_markdown(records: Sequence[dict[str, Any]]) -> str:
-    """A Markdown table (notebook, section, claim, quantity, condition, book, ours, verdict, note)."""
+    """A Markdown table (notebook, section, claim, quantity, condition, book, ours, verdict, note).
+
+    Parameters
+    ----------
+    records : sequence of dict
+        Claim records of the ledger.
+
+    Returns
+    -------
+    str
+        The table, header row first.
+    """
     cols = (("notebook", "notebook"), ("section", "§"), ("statement", "claim"), ("source", "source"),
             ("location", "location"), ("quantity", "quantity"),
             ("condition", "condition"), ("book_text", "book"), ("ours_text", "ours"), ("verdict", "verdict"),

@@ -15,9 +15,17 @@ folder then holds::
     build/claims/<name>.jsonl         that notebook's raw claim records
     build/results/<name>.json         that notebook's run record (time, status, error)
     build/logs/<name>.log             the kernel's own stderr
+    build/api/index.html              the API reference (:mod:`fogbook.book.apidoc`; Sphinx's warnings in
+                                      build/logs/api.log), rebuilt by every full run of the project's notebooks
 
 Running a subset (``--only``) refreshes those notebooks' entries and keeps the
 others' earlier results in the index and the ledger (each row shows when it ran).
+
+Both editions (:func:`reproduce_editions`, ``fogbook reproduce --lang zh|en|all``): the English notebooks
+build into ``build/``, the Chinese ones (``notebooks/zh/``, :mod:`fogbook.book.i18n`) into ``build/zh/``
+with the same layout; each kernel runs with ``FOGBOOK_LANG`` set to its edition, and every notebook page
+and gallery links to the same page of the other edition. A figure that would draw a missing-glyph box
+fails its notebook (the kernel turns matplotlib's "Glyph … missing from font" warning into an error).
 """
 from __future__ import annotations
 
@@ -39,9 +47,11 @@ from typing import Iterable, Sequence, TextIO
 
 from . import claims as _claims
 from . import gallery as _gallery
+from .apidoc import build_api
 from .nbtools import execute_notebook
-from .paths import repo_root
+from .paths import CHECKOUT_COMMAND, default_notebooks_dir, repo_root
 from .._extras import require_modules
+from ..language import ENV_VAR as _LANG_ENV, LANGUAGES, check_language
 from ..validate import check_int, check_positive
 
 # nbconvert and MathJax are imported where the build is written; their absence is told here, at once
@@ -57,6 +67,7 @@ __all__ = [
     "select_notebooks",
     "run_notebook",
     "reproduce",
+    "reproduce_editions",
     "collect_claims",
     "write_index",
 ]
@@ -66,6 +77,8 @@ DEFAULT_BUDGET_S = 20.0
 #: where the build's pages load MathJax 2.7 from (copied from jupyter-server-mathjax by install_mathjax)
 MATHJAX_URL = "../mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full,Safe"
 _WIDGET_MIME = "application/vnd.jupyter.widget-view+json"
+#: the kernel's warning filter: a glyph missing from every font of a figure is an error, not a box
+GLYPH_WARNINGS_ERROR = "error:Glyph:UserWarning"
 _EXTERNAL_SCRIPT = re.compile(r'<script[^>]+src="https?://[^"]*"[^>]*>\s*</script>\s*')
 
 
@@ -75,7 +88,29 @@ class UnknownNotebookError(ValueError):
 
 @dataclass
 class NotebookResult:
-    """Outcome of executing one notebook."""
+    """Outcome of executing one notebook.
+
+    Attributes
+    ----------
+    name : str
+        The notebook's file stem.
+    ok : bool
+        Whether every cell ran.
+    seconds : float
+        Run time, kernel start included (s).
+    error : str
+        The failing cell's error ("" when ok).
+    figures : int
+        PNG figures written.
+    claims : int
+        Claims the notebook evaluated.
+    slowest_cell : int or None
+        Index of its slowest cell.
+    slowest_seconds : float or None
+        That cell's run time (s).
+    finished : str
+        When the run finished (ISO time, UTC).
+    """
 
     name: str
     ok: bool
@@ -89,20 +124,37 @@ class NotebookResult:
 
     @property
     def status(self) -> str:
+        """"ok" or "FAILED"."""
         return "ok" if self.ok else "FAILED"
 
 
 @dataclass
 class ReproduceReport:
-    """What one ``reproduce`` call did."""
+    """What one ``reproduce`` call did.
+
+    Attributes
+    ----------
+    build : Path
+        The build folder.
+    results : list of NotebookResult
+        One per notebook run, in the order asked.
+    seconds : float
+        Wall time of the notebook runs (s).
+    recheck_problems : list of str
+        Stored verdicts that ``claims --recheck`` did not reproduce (empty: all did).
+    edition : str
+        The edition run, "en" or "zh".
+    """
 
     build: Path
     results: list[NotebookResult]
     seconds: float
     recheck_problems: list[str] = field(default_factory=list)
+    edition: str = "en"
 
     @property
     def ok(self) -> bool:
+        """True when every notebook ran and every stored verdict was reproduced."""
         return all(r.ok for r in self.results) and not self.recheck_problems
 
     @property
@@ -111,25 +163,45 @@ class ReproduceReport:
         return [r.name for r in self.results if not r.ok] + (["claims --recheck"] if self.recheck_problems else [])
 
 
-def default_notebooks_dir() -> Path:
-    """``<repo>/notebooks`` for a source checkout (editable install), else ``./notebooks``."""
-    beside = repo_root() / "notebooks"
-    return beside if beside.is_dir() else Path.cwd() / "notebooks"
-
-
 def find_notebooks(folder: str | Path) -> list[Path]:
-    """All ``*.ipynb`` files directly in ``folder``, sorted by name (checkpoints ignored)."""
+    """All ``*.ipynb`` files directly in ``folder``, sorted by name (checkpoints ignored).
+
+    Parameters
+    ----------
+    folder : path
+        The notebook folder.
+
+    Returns
+    -------
+    list of Path
+        The notebooks.
+    """
     folder = Path(folder)
     if not folder.is_dir():
-        raise FileNotFoundError(f"notebook folder {folder} does not exist")
+        raise FileNotFoundError(f"notebook folder {folder} does not exist; fogbook reproduce runs the notebooks of a "
+                                f"source checkout, which the installed package does not carry: {CHECKOUT_COMMAND}")
     return sorted(p for p in folder.glob("*.ipynb") if not p.name.startswith("."))
 
 
 def select_notebooks(notebooks: Sequence[Path], only: Iterable[str] | None) -> list[Path]:
     """Notebooks whose file stem contains any of ``only`` (case-insensitive substring).
 
-    ``only=None`` or empty keeps all. A name that matches nothing raises
-    :class:`UnknownNotebookError` listing the available notebooks.
+    Parameters
+    ----------
+    notebooks : sequence of Path
+        The notebooks to choose from.
+    only : iterable of str or None
+        Parts of names; None or empty keeps all.
+
+    Returns
+    -------
+    list of Path
+        The chosen notebooks, in their order.
+
+    Raises
+    ------
+    UnknownNotebookError
+        If a name matches nothing (the message lists the available notebooks).
     """
     patterns = [p for p in (only or []) if p is not None]
     if not patterns:
@@ -265,12 +337,14 @@ def offline_copy(nb):
     return page
 
 
-def _write_html(nb, target: Path, error: str) -> None:
+def _write_html(nb, target: Path, error: str, edition: str = "en", linked: bool = False) -> None:
     """Export the executed notebook to HTML that reads offline; a failure banner heads a failed notebook."""
     import nbformat  # lazy: notebook tooling, only when a build is written
     from nbconvert import HTMLExporter  # lazy: 0.6 s import, only when a build is written
 
     page = offline_copy(nb)
+    if linked:              # the same page in the other edition
+        page.cells.insert(0, nbformat.v4.new_markdown_cell(_gallery.edition_link_markdown(edition, target.stem)))
     if error:
         banner = nbformat.v4.new_markdown_cell(
             f"**This notebook FAILED in `fogbook reproduce`:** `{error}`\n\n"
@@ -280,6 +354,7 @@ def _write_html(nb, target: Path, error: str) -> None:
     try:
         body, _ = HTMLExporter(mathjax_url=MATHJAX_URL).from_notebook_node(page)
         body = _EXTERNAL_SCRIPT.sub("", body)           # require.js is only needed by widgets, dropped above
+        body = body.replace("</head>", _gallery.cjk_font_css(body) + "</head>", 1)   # Chinese without a system font
     except Exception as exc:  # an exporter problem must not hide the run's result
         body = (f"<html><body><h1>{html.escape(target.stem)}</h1><p>HTML export failed: "
                 f"{html.escape(f'{type(exc).__name__}: {exc}')}</p><p>Run error: {html.escape(error)}</p>"
@@ -287,11 +362,31 @@ def _write_html(nb, target: Path, error: str) -> None:
     target.write_text(body, encoding="utf-8")
 
 
-def run_notebook(path: str | Path, build: str | Path, *, timeout: float = 600.0) -> NotebookResult:
-    """Execute one notebook in a fresh kernel and write its outputs into ``build``.
+def _counterpart(path: Path, edition: str) -> Path:
+    """The same notebook in the other edition: ``notebooks/zh/X.ipynb`` for ``notebooks/X.ipynb`` and back."""
+    return path.parent / "zh" / path.name if edition == "en" else path.parent.parent / path.name
 
-    Returns a :class:`NotebookResult`; never raises for a failing notebook (its
-    error is recorded, and its partial outputs are still written).
+
+def run_notebook(path: str | Path, build: str | Path, *, timeout: float = 600.0, edition: str = "en") -> NotebookResult:
+    """Execute one notebook in a fresh kernel of ``edition`` and write its outputs into ``build``.
+
+    Never raises for a failing notebook: its error is recorded, and its partial outputs are still written.
+
+    Parameters
+    ----------
+    path : path
+        The notebook.
+    build : path
+        The build folder.
+    timeout : float
+        Per-cell timeout in seconds.
+    edition : {"en", "zh"}
+        The edition (the kernel's ``FOGBOOK_LANG``).
+
+    Returns
+    -------
+    NotebookResult
+        How the run went.
     """
     import nbformat  # lazy: notebook tooling, only when a build is written
 
@@ -305,6 +400,8 @@ def run_notebook(path: str | Path, build: str | Path, *, timeout: float = 600.0)
     env.pop("MPLBACKEND", None)  # let the kernel use the inline backend, so figures become outputs
     env[_claims.CLAIMS_FILE_ENV] = str(claims_file.resolve())
     env[_claims.NOTEBOOK_ENV] = name
+    env[_LANG_ENV] = edition
+    env["PYTHONWARNINGS"] = ",".join(w for w in (env.get("PYTHONWARNINGS", ""), GLYPH_WARNINGS_ERROR) if w)
 
     nb = nbformat.read(path, as_version=4)
     error = ""
@@ -318,7 +415,7 @@ def run_notebook(path: str | Path, build: str | Path, *, timeout: float = 600.0)
 
     nbformat.write(nb, b.notebooks / path.name)
     figures = _extract_figures(nb, b.figures / name)
-    _write_html(nb, b.html / f"{name}.html", error)
+    _write_html(nb, b.html / f"{name}.html", error, edition, _counterpart(path, edition).is_file())
     n_claims = len(_claims.latest_records(_claims.load_records(claims_file))) if claims_file.exists() else 0
     slow_i, slow_s = _slowest_cell(nb)
     result = NotebookResult(
@@ -344,9 +441,25 @@ def _load_results(build: _Build, names: Sequence[str]) -> dict[str, NotebookResu
     return out
 
 
-def collect_claims(build: str | Path, names: Sequence[str]) -> list[dict]:
-    """Ledger of the given notebooks (in that order) from their ``claims/<name>.jsonl`` files;
-    written to ``claims.json`` and ``claims.html`` in ``build``."""
+def collect_claims(build: str | Path, names: Sequence[str], edition: str = "en") -> list[dict]:
+    """Ledger of the given notebooks (in that order) from their ``claims/<name>.jsonl`` files.
+
+    It is written to ``claims.json`` and ``claims.html`` in ``build``.
+
+    Parameters
+    ----------
+    build : path
+        The build folder.
+    names : sequence of str
+        Notebook stems.
+    edition : {"en", "zh"}
+        The edition of the page (the Chinese one shows the claims' translated texts).
+
+    Returns
+    -------
+    list of dict
+        The claim records.
+    """
     b = _Build(Path(build))
     b.create()
     records: list[dict] = []
@@ -357,18 +470,35 @@ def collect_claims(build: str | Path, names: Sequence[str]) -> list[dict]:
                 rec["notebook"] = rec.get("notebook") or name
                 records.append(rec)
     (b.root / "claims.json").write_text(json.dumps(records, indent=1, ensure_ascii=False), encoding="utf-8")
-    (b.root / "claims.html").write_text(_gallery.claims_page(records), encoding="utf-8")
+    (b.root / "claims.html").write_text(_gallery.claims_page(records, edition), encoding="utf-8")
     return records
 
 
 def write_index(build: str | Path, names: Sequence[str], *, budget: float = DEFAULT_BUDGET_S,
-                wall_seconds: float | None = None) -> Path:
+                wall_seconds: float | None = None, edition: str | None = None) -> Path:
     """Write the gallery ``index.html`` and its pages (figures per notebook, course plan, glossary).
 
     The index shows each chapter with its notebooks' titles, status, run time, claims and figure
     thumbnails (click: that notebook's figure page), then the run table (status, run time, slowest
     cell, links). Every link is relative, so the build reads offline from the file system.
-    ``wall_seconds`` (the last run's elapsed time) is shown when given.
+
+    Parameters
+    ----------
+    build : path
+        The build folder.
+    names : sequence of str
+        Every notebook stem, in gallery order.
+    budget : float
+        Per-notebook time budget (s); slower runs are flagged.
+    wall_seconds : float, optional
+        The last run's elapsed time, shown when given.
+    edition : {"en", "zh"}, optional
+        With it the page links to the other edition's gallery.
+
+    Returns
+    -------
+    Path
+        The ``index.html`` written.
     """
     b = _Build(Path(build))
     b.create()
@@ -392,8 +522,8 @@ def write_index(build: str | Path, names: Sequence[str], *, budget: float = DEFA
             f'<td class="num">{r.seconds:.1f} s</td><td>{slow}</td><td class="num">{r.figures}</td>'
             f'<td class="num">{r.claims}</td><td>{links}</td><td>{html.escape(r.finished)}</td></tr>'
         )
-    _gallery.write_course_page(b.root)
-    _gallery.write_glossary_page(b.root)
+    _gallery.write_course_page(b.root, edition or "en")
+    _gallery.write_glossary_page(b.root, edition or "en")
     done = [results[n] for n in names if n in results]
     total = sum(r.seconds for r in done)
     n_fail = sum(not r.ok for r in done)
@@ -403,7 +533,7 @@ tr.ok td:nth-child(2) { color: #176317; font-weight: bold; }
 tr.failed td:nth-child(2) { color: #a31515; font-weight: bold; }
 tr.over-budget td:nth-child(3) { color: #a31515; }
 tr.notrun { color: #888; }"""
-    body = f"""<p>{len(done)} of {len(names)} notebooks run, {n_fail} failed; run times add up to {total:.1f} s{wall}
+    body = ("" if edition is None else _gallery.edition_link_html(edition)) + f"""<p>{len(done)} of {len(names)} notebooks run, {n_fail} failed; run times add up to {total:.1f} s{wall}
 (budget {budget:g} s per notebook; slower ones in red). The book's claims and our verdicts:
 <a href="claims.html">claim ledger</a>. For lecturers: <a href="course.html">course plan</a>,
 <a href="glossary.html">glossary</a>.</p>
@@ -413,7 +543,7 @@ tr.notrun { color: #888; }"""
 <th>figures</th><th>claims</th><th>links</th><th>run at</th></tr></thead><tbody>
 {chr(10).join(rows)}
 </tbody></table>"""
-    text = _gallery.page("fogbook reproduce — gallery", body).replace("</style>", extra + "</style>")
+    text = _gallery.page("fogbook reproduce — gallery", body, edition=edition or "en").replace("</style>", extra + "</style>")
     target = b.root / "index.html"
     target.write_text(text, encoding="utf-8")
     return target
@@ -429,6 +559,17 @@ def _progress_line(i: int, n: int, r: NotebookResult, width: int, budget: float)
     return line
 
 
+def _write_api_reference(build: Path, out: TextIO) -> None:
+    """Build ``build/api/`` (the notebooks' MathJax copy draws its maths); one line of output, warnings to a log."""
+    t0 = time.perf_counter()
+    api = build_api(build / "api", build / "mathjax")
+    log = build / "logs" / "api.log"
+    log.write_text("".join(entry + "\n" for entry in api.warnings), encoding="utf-8")
+    note = f"; {len(api.warnings)} Sphinx warning(s) in {log}" if api.warnings else ""
+    print(f"API reference: {len(api.modules)} modules in {time.perf_counter() - t0:.1f} s -> {api.index}{note}",
+          file=out, flush=True)
+
+
 def reproduce(
     notebooks_dir: str | Path | None = None,
     build: str | Path | None = None,
@@ -438,6 +579,7 @@ def reproduce(
     jobs: int = 1,
     budget: float = DEFAULT_BUDGET_S,
     out: TextIO | None = None,
+    edition: str = "en",
 ) -> ReproduceReport:
     """Execute the (selected) notebooks and write the build folder.
 
@@ -457,8 +599,16 @@ def reproduce(
         Per-notebook time budget in seconds; slower notebooks are flagged.
     out : text stream, optional
         Where progress lines go (default ``sys.stdout``).
+    edition : {"en", "zh"}
+        The edition these notebooks are (the kernels' ``FOGBOOK_LANG``; pages link to the other edition).
+
+    Returns
+    -------
+    ReproduceReport
+        The runs, their time and the re-check's problems.
     """
     out = out or sys.stdout
+    edition = check_language(edition, "edition")
     timeout = check_positive(timeout, "timeout")
     budget = check_positive(budget, "budget")
     jobs = check_int(jobs, "jobs", minimum=1)
@@ -476,7 +626,7 @@ def reproduce(
     t0 = time.perf_counter()
     results: dict[Path, NotebookResult] = {}
     with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(run_notebook, p, build, timeout=timeout): p for p in chosen}
+        futures = {pool.submit(run_notebook, p, build, timeout=timeout, edition=edition): p for p in chosen}
         for done, fut in enumerate(as_completed(futures), start=1):
             r = fut.result()
             results[futures[fut]] = r
@@ -484,8 +634,8 @@ def reproduce(
     elapsed = time.perf_counter() - t0
 
     names = [p.stem for p in all_nbs]
-    write_index(build, names, budget=budget, wall_seconds=elapsed)
-    records = collect_claims(build, names)
+    write_index(build, names, budget=budget, wall_seconds=elapsed, edition=edition)
+    records = collect_claims(build, names, edition)
     ordered = [results[p] for p in chosen]
     n_fail = sum(not r.ok for r in ordered)
     print(f"\n{len(ordered)} notebook(s) in {elapsed:.1f} s: {len(ordered) - n_fail} ok, {n_fail} failed"
@@ -497,4 +647,74 @@ def reproduce(
         print(f"recheck FAILED: {line}", file=out)
     print(f"recheck: {len(records) - len(problems)} of {len(records)} verdicts reproduced from their stored records",
           file=out, flush=True)
-    return ReproduceReport(build=build, results=ordered, seconds=elapsed, recheck_problems=problems)
+    # the reference documents this package, so it comes with the project's own notebooks (not a lecturer's
+    # folder or the tests' scratch notebooks); a partial run makes it only when it is missing
+    own_notebooks = folder.resolve() == default_notebooks_dir().resolve()
+    if edition == "en" and own_notebooks and (only is None or not (build / "api" / "index.html").is_file()):
+        _write_api_reference(build, out)
+    return ReproduceReport(build=build, results=ordered, seconds=elapsed, recheck_problems=problems,
+                           edition=edition)
+
+
+def reproduce_editions(
+    notebooks_dir: str | Path | None = None,
+    build: str | Path | None = None,
+    *,
+    lang: str = "all",
+    only: Iterable[str] | None = None,
+    out: TextIO | None = None,
+    **options,
+) -> list[ReproduceReport]:
+    """:func:`reproduce` each edition ``lang`` asks for.
+
+    The English notebooks of ``notebooks_dir`` go into ``build``, the Chinese ones of ``notebooks_dir/zh`` into
+    ``build/zh``.
+
+    Parameters
+    ----------
+    notebooks_dir : path, optional
+        Folder of the English notebooks; default :func:`default_notebooks_dir`.
+    build : path, optional
+        Output folder; default ``build`` next to the notebook folder.
+    lang : {"en", "zh", "all"}
+        The editions to run; "all" runs the Chinese one when ``notebooks_dir/zh`` holds notebooks.
+    only : iterable of str, optional
+        Run only notebooks whose name contains one of these, in each edition.
+    out : text stream, optional
+        Where progress lines go (default ``sys.stdout``).
+    **options
+        ``timeout``, ``jobs``, ``budget`` of :func:`reproduce`, for each edition.
+
+    Returns
+    -------
+    list of ReproduceReport
+        One per edition run.
+
+    Raises
+    ------
+    UnknownNotebookError
+        If a name of ``only`` matches in neither edition.
+    """
+    if lang != "all":
+        lang = check_language(lang, "lang")
+    folder = Path(notebooks_dir) if notebooks_dir is not None else default_notebooks_dir()
+    build = Path(build) if build is not None else folder.resolve().parent / "build"
+    places = {"en": (folder, build), "zh": (folder / "zh", build / "zh")}
+    # "all": a notebook folder without a zh/ of Chinese notebooks (e.g. one's own) builds English only
+    chosen = (tuple(e for e in LANGUAGES if e == "en" or places[e][0].is_dir() and find_notebooks(places[e][0]))
+              if lang == "all" else (lang,))
+    if not only:
+        return [reproduce(places[e][0], places[e][1], out=out, edition=e, **options) for e in chosen]
+    # --only may name a notebook one edition lacks (not yet translated): each edition runs what it has
+    subsets = {e: _names_in(places[e][0], only) for e in chosen}
+    if not any(subsets.values()):
+        select_notebooks(find_notebooks(places[chosen[0]][0]), only)       # raises, listing the notebooks
+    return [reproduce(places[e][0], places[e][1], only=subsets[e], out=out, edition=e, **options)
+            for e in chosen if subsets[e]]
+
+
+def _names_in(folder: Path, only: Iterable[str]) -> list[str]:
+    """The patterns of ``only`` that name a notebook in ``folder`` (none when it does not exist)."""
+    stems = [p.stem.lower() for p in find_notebooks(folder)] if folder.is_dir() else []
+    return [o for o in only if isinstance(o, str) and o.strip() and any(o.strip().lower() in s for s in stems)]
+

@@ -37,6 +37,13 @@ MERMAID_STUB = "data:text/javascript,export default {initialize() {}};"
 
 
 def cache_dir() -> Path:
+    """Where fetched npm packages are kept: ``$FOGBOOK_CACHE/npm``, default ``~/.cache/fogbook/npm``.
+
+    Returns
+    -------
+    Path
+        The cache folder (not created here).
+    """
     return Path(os.environ.get("FOGBOOK_CACHE") or Path.home() / ".cache" / "fogbook") / "npm"
 
 
@@ -79,8 +86,23 @@ def _unpack(tgz: Path, target: Path, members: list[str]) -> None:
 
 
 def install(outdir: str | Path) -> Path:
-    """Fill ``outdir/slides-assets/`` (once) with reveal.js, require.js, jQuery and MathJax; return it.
-    Raises RuntimeError when a package can be neither found in the cache nor fetched."""
+    """Fill ``outdir/slides-assets/`` (once) with reveal.js, require.js, jQuery and MathJax.
+
+    Parameters
+    ----------
+    outdir : path
+        The folder the slides are written to.
+
+    Returns
+    -------
+    Path
+        The ``slides-assets`` folder.
+
+    Raises
+    ------
+    RuntimeError
+        When a package can be neither found in the cache nor fetched.
+    """
     import jupyter_server_mathjax  # lazy: the `notebooks` extra
 
     assets = Path(outdir) / ASSETS
@@ -97,7 +119,18 @@ def install(outdir: str | Path) -> Path:
 
 
 def urls(prefix: str = ASSETS) -> dict[str, str]:
-    """nbconvert SlidesExporter settings that load everything from ``prefix`` (relative to the slides)."""
+    """nbconvert SlidesExporter settings that load everything from ``prefix`` (relative to the slides).
+
+    Parameters
+    ----------
+    prefix : str
+        Folder of the local copies, relative to the slides' HTML file.
+
+    Returns
+    -------
+    dict of str to str
+        Exporter trait name → URL (reveal.js, jQuery, require.js, MathJax, a Mermaid stub).
+    """
     return {"reveal_url_prefix": f"{prefix}/reveal.js",
             "reveal_theme": "white",          # its font ships with reveal.js; "simple" imports Google Fonts
             "jquery_url": f"{prefix}/jquery/jquery.min.js",

@@ -78,7 +78,23 @@ class SensorSpec:
             raise ValueError(f"bi_tau_max_s must exceed bi_tau_min_s, got {hi} <= {lo}")
 
     def replace(self, **changes):
-        """Return a copy with some fields changed (validated again by ``__post_init__``)."""
+        """Return a copy with some fields changed (validated again by ``__post_init__``).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by field name.
+
+        Returns
+        -------
+        SensorSpec
+            A spec of the same class with those fields changed.
+
+        Raises
+        ------
+        TypeError
+            If a name is not a field of the spec.
+        """
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise TypeError(f"unknown {type(self).__name__} field(s): {', '.join(sorted(unknown))}")
@@ -115,6 +131,14 @@ class FogSpec(SensorSpec):
         (x gyro: y, z; y gyro: z, x; z gyro: x, y), so one spec serves all three gyros of a triad. A
         scalar is the axial sensitivity k_a alone. The field is an input of
         :meth:`fogbook.sim.Imu.measure` (``magnetic_field_mT``, body frame).
+
+    Raises
+    ------
+    TypeError
+        If a field is not a real number (``markov_tc_s``, the magnetic sensitivity, any other field).
+    ValueError
+        If a field that must be >= 0 is negative, a value is not finite, ``markov_tc_s`` is not > 0 (or is
+        infinite with a Markov term), ``full_scale_deg_s`` is not > 0 or the bias-instability band is empty.
     """
 
     arw_deg_sqrt_h: float = 0.0
@@ -164,6 +188,18 @@ class FogSpec(SensorSpec):
         the fit does not have or did not activate are 0). ``fit.markov_tc`` and ``fit.sine_freq``
         give the Markov correlation time and the sinusoid frequency. Keyword ``fields`` set or
         override other fields (``bias_deg_h``, ``bi_tau_min_s`` ...).
+
+        Parameters
+        ----------
+        fit : fogbook.allan.NoiseFit
+            The noise fit of a gyro (rad/s) record.
+        **fields
+            Other fields of the spec, set or overriding what the fit gives.
+
+        Returns
+        -------
+        FogSpec
+            The spec whose simulated Allan curve is the fitted one.
         """
         values = {}
         for term, (field, unit) in _FIT_TERMS.items():
@@ -269,7 +305,27 @@ def _fit_term(fit, name: str):
 
 
 def real_value(value, name: str) -> float:
-    """``value`` as a finite float; TypeError for non-numbers (and bools), ValueError for NaN/inf."""
+    """``value`` as a finite float.
+
+    Parameters
+    ----------
+    value : int or float
+        The number to check.
+    name : str
+        The argument's name, for the error message.
+
+    Returns
+    -------
+    float
+        ``value`` as a float.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` is not a real number (a bool is refused too).
+    ValueError
+        If ``value`` is NaN or infinite.
+    """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     v = float(value)
@@ -285,14 +341,46 @@ def _check_spec(spec) -> FogSpec:
 
 
 def check_nyquist(spec: FogSpec, fs: float, name: str = "sine_freq_hz") -> None:
-    """ValueError when the spec's sinusoid lies at or above the Nyquist frequency fs/2."""
+    """Refuse a spec whose sinusoid lies at or above the Nyquist frequency fs/2.
+
+    Parameters
+    ----------
+    spec : FogSpec
+        The gyro spec (its ``sine_amp_deg_h`` and ``sine_freq_hz``).
+    fs : float
+        Sampling rate (Hz).
+    name : str, optional
+        The name the error message gives the frequency.
+
+    Raises
+    ------
+    ValueError
+        If the spec has a sinusoid at or above fs/2.
+    """
     freq = spec.sine_freq_hz
     if spec.sine_amp_deg_h > 0 and freq >= fs / 2.0:
         raise ValueError(f"{name} = {freq} Hz must be below the Nyquist frequency fs/2 = {fs / 2.0} Hz")
 
 
 def error_increments(spec: FogSpec, n: int, dt: float, rng: np.random.Generator) -> np.ndarray:
-    """Sum of the additive error terms of ``spec`` as exact interval integrals (rad), without quantisation."""
+    """Sum of the additive error terms of ``spec`` as exact interval integrals, without quantisation (Book §1.2.2).
+
+    Parameters
+    ----------
+    spec : FogSpec
+        The gyro's error terms.
+    n : int
+        Number of intervals.
+    dt : float
+        Interval length (s).
+    rng : numpy.random.Generator
+        Source of the random terms.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) error angle accumulated over each interval (rad).
+    """
     out = np.full(n, spec.bias * dt)
     white = spec.arw
     if spec.bias_instability > 0:
@@ -316,7 +404,26 @@ def error_increments(spec: FogSpec, n: int, dt: float, rng: np.random.Generator)
 
 def quantised_output(inc: np.ndarray, spec: FogSpec, dt: float, rng: np.random.Generator,
                      output: str) -> np.ndarray:
-    """Quantise the accumulated angle of increments ``inc`` (if the spec has Q) and return increments or rates."""
+    """Quantise the accumulated angle of increments ``inc`` (if the spec has Q) and return increments or rates.
+
+    Parameters
+    ----------
+    inc : numpy.ndarray
+        (n,) angle increments (rad).
+    spec : FogSpec
+        The gyro spec (its quantisation coefficient Q).
+    dt : float
+        Interval length (s).
+    rng : numpy.random.Generator
+        Source of the random start of the quantiser.
+    output : {"rate", "increment"}
+        What to return.
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) quantised increments (rad), or those divided by ``dt`` (rad/s) for "rate".
+    """
     if spec.quant > 0:
         inc = _noise.quantise_increments(inc, spec.quant_step, rng)
     return inc if output == "increment" else inc / dt
@@ -355,7 +462,20 @@ def simulate_gyro_error(spec: FogSpec, n: int, fs: float, rng=None, output: str 
 
 
 def scale_factor_gain(rate: np.ndarray, spec: FogSpec) -> np.ndarray:
-    """Scale-factor error of the output: (1 + k0 + k1 |rate|/full_scale) with k0, k1 from ppm."""
+    """Scale-factor gain of the output: 1 + k0 + k1 |rate| / full_scale, with k0, k1 from ppm (Book §1.2.2).
+
+    Parameters
+    ----------
+    rate : numpy.ndarray
+        True input rates (rad/s).
+    spec : FogSpec
+        The gyro spec (``scale_factor_ppm``, ``nonlinearity_ppm``, ``full_scale_deg_s``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The gain applied to each rate (same shape as ``rate``).
+    """
     return 1.0 + spec.scale_factor_ppm * PPM + spec.nonlinearity_ppm * PPM * np.abs(rate) / (
         spec.full_scale_deg_s * DEG_PER_S)
 
@@ -378,6 +498,16 @@ def apply_gyro_errors(true_rate, spec: FogSpec, fs: float, rng=None, temperature
     temperature : array_like (n,) or float, optional
         Gyro temperature (degC); default: the reference temperature (no thermal bias).
     output : {"rate", "increment"}
+
+    Returns
+    -------
+    numpy.ndarray
+        (n,) measured rates (rad/s) or angle increments (rad).
+
+    Raises
+    ------
+    ValueError
+        If ``temperature`` is neither a scalar nor one value per sample.
     """
     spec = _check_spec(spec)
     w = as_array(true_rate, "true_rate", ndim=1, min_len=1)
@@ -396,7 +526,23 @@ def apply_gyro_errors(true_rate, spec: FogSpec, fs: float, rng=None, temperature
 
 
 def bias_instability_flatness(tau_min: float = 1.0, tau_max: float = 1000.0) -> float:
-    """Worst relative deviation of the model bias-instability Allan deviation from 0.664 B over the band."""
+    """Worst relative deviation of the model bias-instability Allan deviation from 0.664 B over a band (Book §1.2.2).
+
+    Parameters
+    ----------
+    tau_min, tau_max : float
+        The band (s) over which the Markov sum is designed to be flat.
+
+    Returns
+    -------
+    float
+        The largest relative deviation of the model's Allan deviation from 0.664 B in the band.
+
+    Raises
+    ------
+    ValueError
+        If ``tau_max`` does not exceed ``tau_min``.
+    """
     lo = check_positive(tau_min, "tau_min")
     hi = check_positive(tau_max, "tau_max")
     if hi <= lo:
@@ -411,6 +557,25 @@ def allan_closed_form(spec: SensorSpec, tau) -> np.ndarray:
     bias instability, the exact Allan variance of the Markov sum used to simulate it. A
     :class:`FogSpec` gives rad/s; an ``AccelSpec`` (same noise model: white VRW as eq. 1-4, bias
     instability as the same Markov sum, velocity quantum q as eq. 1-12 with Q = q / sqrt(12)) gives m/s^2.
+
+    Parameters
+    ----------
+    spec : FogSpec or AccelSpec
+        The sensor's error terms.
+    tau : float or array_like
+        Averaging times (s), > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        The Allan deviation at each ``tau`` (rad/s for a gyro, m/s^2 for an accelerometer).
+
+    Raises
+    ------
+    TypeError
+        If ``spec`` is not a sensor spec.
+    ValueError
+        If a ``tau`` is not > 0.
     """
     if not isinstance(spec, SensorSpec):
         raise TypeError(f"spec must be a FogSpec or an AccelSpec, got {type(spec).__name__}")

@@ -100,6 +100,23 @@ def kerr_moment_ratio_square_wave(duty: float) -> float:
 
     On at I_0/duty, off otherwise: <I> = I_0, <I^2> = I_0^2/duty, so the ratio is 1/duty; the Kerr
     factor (ratio - 2) vanishes at duty = 0.5 (Book §1.1.1 item 3).
+
+    Parameters
+    ----------
+    duty : float
+        Fraction of the time the source is on, in (0, 1] (1 = a constant-intensity source).
+
+    Returns
+    -------
+    float
+        The intensity moment ratio <I^2>/<I>^2 = 1/duty (dimensionless, >= 1).
+
+    Raises
+    ------
+    ValueError
+        If ``duty`` is not a finite number > 0, or is > 1.
+    TypeError
+        If ``duty`` is not a real number.
     """
     duty = check_positive(duty, "duty")
     if duty > 1.0:
@@ -108,7 +125,25 @@ def kerr_moment_ratio_square_wave(duty: float) -> float:
 
 
 def cross_coupling_db(misalignment_rad) -> np.ndarray:
-    """Intensity cross-coupling 10 log10(sin^2 xi) (dB) of two polarisation axes misaligned by xi (rad)."""
+    """Intensity cross-coupling 10 log10(sin^2 xi) (dB) of two polarisation axes misaligned by xi (rad).
+
+    Parameters
+    ----------
+    misalignment_rad : array_like
+        Axis misalignment xi (rad), any shape; every value non-zero and within ±pi/2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The cross-coupling in dB (negative), same shape as ``misalignment_rad``.
+
+    Raises
+    ------
+    ValueError
+        If a value lies outside ±pi/2 rad (e.g. degrees were passed), is zero (-inf dB) or is not finite.
+    TypeError
+        If ``misalignment_rad`` is not real numeric array-like.
+    """
     xi = as_array(misalignment_rad, "misalignment_rad")
     if np.any(np.abs(xi) > math.pi / 2):
         raise ValueError("misalignment_rad must be within ±pi/2 rad (was a value in degrees passed?)")
@@ -118,7 +153,25 @@ def cross_coupling_db(misalignment_rad) -> np.ndarray:
 
 
 def splice_loss_db(misalignment_rad) -> np.ndarray:
-    """Loss of the guided polarisation at a splice misaligned by xi (rad): 10 log10(cos^2 xi) dB (Book §1.1.1)."""
+    """Loss of the guided polarisation at a splice misaligned by xi (rad): 10 log10(cos^2 xi) dB (Book §1.1.1).
+
+    Parameters
+    ----------
+    misalignment_rad : array_like
+        Splice misalignment xi (rad), any shape; every value strictly within ±pi/2.
+
+    Returns
+    -------
+    numpy.ndarray
+        The loss in dB (<= 0, 0 at xi = 0), same shape as ``misalignment_rad``.
+
+    Raises
+    ------
+    ValueError
+        If a value has |xi| >= pi/2 rad (e.g. degrees were passed) or is not finite.
+    TypeError
+        If ``misalignment_rad`` is not real numeric array-like.
+    """
     xi = as_array(misalignment_rad, "misalignment_rad")
     if np.any(np.abs(xi) >= math.pi / 2):
         raise ValueError("misalignment_rad must be within ±pi/2 rad (was a value in degrees passed?)")
@@ -151,7 +204,14 @@ class OpticalErrors:
     flicker_bias_instability: float
 
     def summary(self) -> str:
-        """A few lines in datasheet units."""
+        """A few lines in datasheet units.
+
+        Returns
+        -------
+        str
+            Four lines (Rayleigh, Kerr, polarisation, electronics 1/f) with phases in rad, ARW in
+            deg/sqrt(h) and biases in deg/h.
+        """
         return "\n".join([
             f"Rayleigh backscatter : phase {self.rayleigh_phase_rad:.3g} rad rms over {self.coherence_length_m:.3g} m "
             f"-> ARW {self.rayleigh_arw / DEG_PER_SQRT_H:.3g} deg/sqrt(h)",
@@ -183,7 +243,8 @@ class FogDesign:
     wavelength_tc_ppm_per_degC : source mean-wavelength temperature coefficient (ppm/degC).
     shupe_deg_h_per_degC_per_min : thermal non-reciprocity bias per unit temperature rate.
     magnetic_deg_h_per_mT : Faraday-effect bias per mT of axial field.
-    vib_deg_h_per_g : linear acceleration sensitivity; vib_deg_h_per_g2 : rectification per g^2.
+    vib_deg_h_per_g : linear acceleration sensitivity (deg/h per g).
+    vib_deg_h_per_g2 : vibration rectification (deg/h per g^2 of mean-square acceleration).
     rayleigh_loss_db_per_km : Rayleigh scattering loss of the fibre alpha_R (dB/km).
     backscatter_capture : fraction S of the scattered light the fibre guides backwards.
     coherence_length_m : source coherence length in the fibre; 0 means lambda^2/(n_g delta_lambda).
@@ -197,6 +258,18 @@ class FogDesign:
     flicker_corner_hz : 1/f corner frequency f_c of the preamplifier current noise (Hz).
     flicker_leak : amplitude fraction r of baseband 1/f noise that reaches the output.
     modulation_freq_hz : bias-modulation frequency f_m (Hz); 0 means the proper frequency 1/(2 tau).
+
+    Raises
+    ------
+    ValueError
+        If a length, wavelength, width, power, responsivity, group index, backscatter bandwidth, n_2 or mode
+        area is not > 0; a loss, noise, RIN, capture, coherence length, corner frequency, leak or modulation
+        frequency is negative; ``modulation_rad`` is not in (0, pi); ``split_ratio`` or
+        ``backscatter_capture`` is outside [0, 1]; ``intensity_moment_ratio`` < 1;
+        ``polarizer_extinction_db`` is not negative; ``pigtail_misalignment_deg`` is outside [-45, 45]; or an
+        environmental coefficient is not a finite real number.
+    TypeError
+        If a checked field is not a real number.
     """
 
     fiber_length_m: float = 1000.0
@@ -315,7 +388,14 @@ class FogDesign:
         return self.source_power_w * 10.0 ** (-self.coil_input_loss_db / 10.0)
 
     def optical_errors(self) -> OpticalErrors:
-        """Rayleigh, Kerr, polarisation and 1/f terms of this design (module docstring for the physics)."""
+        """Rayleigh, Kerr, polarisation and 1/f terms of this design (module docstring for the physics).
+
+        Returns
+        -------
+        OpticalErrors
+            Phases (rad), the rate biases they read as (rad/s), ARWs (rad/sqrt(s)) and the 1/f bias
+            instability (rad/s) of this design.
+        """
         k_s = self.scale_factor
         # Rayleigh: b = alpha_R S per metre, coherent over min(L_c, L)
         alpha_r = self.rayleigh_loss_db_per_km / _DB_PER_NEPER / 1000.0
@@ -347,7 +427,13 @@ class FogDesign:
                          + opt.rayleigh_arw**2)
 
     def arw_budget_deg_sqrt_h(self) -> dict[str, float]:
-        """ARW contributions in deg/sqrt(h): "shot", "rin", "detector", "flicker", "rayleigh", "total"."""
+        """ARW contributions in deg/sqrt(h): "shot", "rin", "detector", "flicker", "rayleigh", "total".
+
+        Returns
+        -------
+        dict of str to float
+            Each term's ARW (deg/sqrt(h)) under the keys above; "total" is their root-sum-square (:attr:`arw`).
+        """
         opt = self.optical_errors()
         return {"shot": self.arw_shot / DEG_PER_SQRT_H, "rin": self.arw_rin / DEG_PER_SQRT_H,
                 "detector": self.arw_detector / DEG_PER_SQRT_H, "flicker": opt.flicker_arw / DEG_PER_SQRT_H,
@@ -355,7 +441,18 @@ class FogDesign:
 
     # ---------------------------------------------------------------- environment
     def scale_factor_error(self, delta_temperature) -> np.ndarray:
-        """Relative scale-factor error from source-wavelength drift: -k_lambda dT (dimensionless)."""
+        """Relative scale-factor error from source-wavelength drift: -k_lambda dT (dimensionless).
+
+        Parameters
+        ----------
+        delta_temperature : array_like
+            Temperature change dT from the reference (degC), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            dSF/SF = -wavelength_tc_ppm_per_degC * 1e-6 * dT (dimensionless), same shape as ``delta_temperature``.
+        """
         dT = as_array(delta_temperature, "delta_temperature")
         return -self.wavelength_tc_ppm_per_degC * PPM * dT
 
@@ -366,9 +463,17 @@ class FogDesign:
 
         Parameters
         ----------
-        temperature_rate : degC/s (array_like)
-        magnetic_field_mt : axial magnetic field, mT
-        accel_g : acceleration along the sensitive direction (or vibration amplitude), g
+        temperature_rate : array_like, optional
+            Rate of temperature change dT/dt (degC/s); default 0.
+        magnetic_field_mt : array_like, optional
+            Axial magnetic field B (mT); default 0.
+        accel_g : array_like, optional
+            Acceleration along the sensitive direction, or vibration amplitude (g); default 0.
+
+        Returns
+        -------
+        numpy.ndarray
+            The bias (rad/s), broadcast over the shapes of the three inputs.
         """
         tr = as_array(temperature_rate, "temperature_rate") * MINUTE  # degC/s -> degC/min
         b = as_array(magnetic_field_mt, "magnetic_field_mt")
@@ -383,6 +488,17 @@ class FogDesign:
         ARW: the total of :meth:`arw_budget_deg_sqrt_h`; bias: Kerr + polarisation bias (deg/h);
         bias instability: the leaked 1/f noise. A keyword overrides the design's value, except that a
         given ``bias_deg_h`` or ``bias_instability_deg_h`` adds to (root-sum-squares with) it.
+
+        Parameters
+        ----------
+        **errors : float
+            Further :class:`FogSpec` fields in its datasheet units (``rrw_deg_h_sqrt_h=...``,
+            ``scale_factor_ppm=...``); an unknown name makes :class:`FogSpec` raise ``TypeError``.
+
+        Returns
+        -------
+        FogSpec
+            The gyro error spec with this design's ARW, bias and bias instability and the given terms.
         """
         opt = self.optical_errors()
         values = {"arw_deg_sqrt_h": self.arw / DEG_PER_SQRT_H}
@@ -405,6 +521,14 @@ class ClosedLoopFog:
         feedback (integer >= 0).
     word_bits : the feedback phase is 2 pi per 2^word_bits counts of the rate word (the digital
         ramp register); the output is the same word.
+
+    Raises
+    ------
+    TypeError
+        If ``design`` is not a :class:`FogDesign`, or ``extra_delay`` / ``word_bits`` is not an integer.
+    ValueError
+        If ``loop_gain`` is not in (0, 1), ``extra_delay`` < 0, ``word_bits`` < 4, or the loop with this gain
+        and delay is unstable (a pole of z^(d+1) - z^d + G_L on or outside the unit circle).
     """
 
     design: FogDesign = FogDesign()
@@ -442,6 +566,11 @@ class ClosedLoopFog:
 
         H(z) = G_L z^(d+1) / (z^(d+1) - z^d + G_L), d = extra_delay; H(1) = 1. The output word
         is updated in the period whose error it integrates (see :meth:`simulate`).
+
+        Returns
+        -------
+        control.TransferFunction
+            The discrete closed-loop transfer function with sample time ``dt`` = :attr:`loop_period` (s).
         """
         import control as ct  # lazy: python-control, about 0.5 s to import
 
@@ -450,13 +579,26 @@ class ClosedLoopFog:
         return ct.tf(num, self._den(), dt=self.loop_period, name="fog_closed_loop")
 
     def dc_gain(self) -> float:
-        """Static gain of the loop from input rate to output rate (exactly 1)."""
+        """Static gain of the loop from input rate to output rate (exactly 1).
+
+        Returns
+        -------
+        float
+            H(1), the real part of python-control's DC gain of :meth:`transfer_function`.
+        """
         import control as ct  # lazy: python-control, about 0.5 s to import
 
         return float(np.real(ct.dcgain(self.transfer_function())))
 
     def bandwidth(self) -> float:
-        """-3 dB bandwidth (Hz) of the closed loop, by bisection on |H(e^{j w tau})|."""
+        """-3 dB bandwidth (Hz) of the closed loop, by bisection on |H(e^{j w tau})|.
+
+        Returns
+        -------
+        float
+            The frequency (Hz) where |H| falls to 1/sqrt(2); the Nyquist frequency 1/(2 tau) if |H| stays
+            above it up to there.
+        """
         tf = self.transfer_function()
         nyq = 0.5 / self.loop_period
         lo, hi = 0.0, nyq
@@ -475,7 +617,27 @@ class ClosedLoopFog:
         return 0.5 * (lo + hi)
 
     def step_response(self, n: int = 200):
-        """Unit step response (t (s), y) of the linear loop over ``n`` loop periods."""
+        """Unit step response (t (s), y) of the linear loop over ``n`` loop periods.
+
+        Parameters
+        ----------
+        n : int, optional
+            Number of loop periods (samples) to simulate, >= 2; default 200.
+
+        Returns
+        -------
+        t : numpy.ndarray
+            Sample times k tau (s), shape (n,).
+        y : numpy.ndarray
+            Output rate per unit input rate step (dimensionless), shape (n,).
+
+        Raises
+        ------
+        TypeError
+            If ``n`` is not an integer.
+        ValueError
+            If ``n`` < 2.
+        """
         import control as ct  # lazy: python-control, about 0.5 s to import
 
         n = check_int(n, "n", minimum=2)
@@ -511,6 +673,23 @@ class ClosedLoopFog:
         rate word, feedback phi_f = counts * phase_lsb after 1 + extra_delay periods.
         Returns the output rate (rad/s) per loop period: counts * rate_lsb. Python loop:
         meant for step responses of a few thousand periods.
+
+        Parameters
+        ----------
+        rate : array_like
+            Input rotation rate (rad/s), shape (n,), one sample per loop period, n >= 1.
+
+        Returns
+        -------
+        numpy.ndarray
+            Output rate (rad/s), shape (n,): the rate word's counts times :attr:`rate_lsb`.
+
+        Raises
+        ------
+        ValueError
+            If ``rate`` is not one-dimensional, is empty or holds NaN/inf.
+        TypeError
+            If ``rate`` is not real numeric array-like.
         """
         w = as_array(rate, "rate", ndim=1, min_len=1)
         phi_s = self.design.scale_factor * w

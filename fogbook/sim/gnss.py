@@ -30,11 +30,27 @@ __all__ = ["GnssFault", "GnssReceiver", "GnssData"]
 
 @dataclass(frozen=True)
 class GnssFault:
-    """A fault injected from ``start`` to ``end`` (s).
+    """A fault injected from ``start`` to ``end`` (s) (Book §6.3).
 
-    kind : "step" | "ramp" | "noise"; target : "pos" | "vel";
-    magnitude : (3,) ENU offset (m or m/s) for "step", its rate (per s) for "ramp";
-        a scalar factor >= 0 on the noise std for "noise".
+    Attributes
+    ----------
+    kind : {"step", "ramp", "noise"}
+        A constant offset, an offset growing in time, or a raised noise level.
+    start : float
+        Time the fault begins (s, >= 0).
+    magnitude : array_like or float
+        (3,) ENU offset (m or m/s) for "step", its rate (per s) for "ramp"; a scalar factor >= 0 on the noise
+        standard deviation for "noise".
+    end : float
+        Time the fault ends (s, > ``start``; default never).
+    target : {"pos", "vel"}
+        Which fixes the fault corrupts.
+
+    Raises
+    ------
+    ValueError
+        If ``kind`` or ``target`` is not one of the choices, ``start`` is negative, ``end`` is not after
+        ``start``, or ``magnitude`` has the wrong shape or sign.
     """
 
     kind: str
@@ -55,7 +71,18 @@ class GnssFault:
             object.__setattr__(self, "magnitude", as_array(self.magnitude, "magnitude", ndim=1, shape=(3,)))
 
     def offset(self, t: np.ndarray) -> np.ndarray:
-        """(n, 3) additive error at times t (zero for "noise")."""
+        """The additive error of the fault at times ``t``.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            (n,) times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, 3) ENU offset (m or m/s); zero outside the fault and for a "noise" fault.
+        """
         active = (t >= self.start) & (t < self.end)
         if self.kind == "step":
             return active[:, None] * self.magnitude
@@ -64,7 +91,18 @@ class GnssFault:
         return np.zeros((t.size, 3))
 
     def noise_factor(self, t: np.ndarray) -> np.ndarray:
-        """(n,) factor on the noise std at times t."""
+        """The factor on the noise standard deviation at times ``t``.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            (n,) times (s).
+
+        Returns
+        -------
+        numpy.ndarray
+            (n,) factor: ``magnitude`` while a "noise" fault is active, 1 elsewhere (and for other kinds).
+        """
         if self.kind != "noise":
             return np.ones(t.size)
         active = (t >= self.start) & (t < self.end)
@@ -73,11 +111,24 @@ class GnssFault:
 
 @dataclass(frozen=True)
 class GnssData:
-    """GNSS fixes.
+    """GNSS fixes (Book §6.3, §6.4).
 
-    t : (m,) report times (s); pos : (m, 3) [lat, lon, h] (rad, rad, m); vel : (m, 3) ENU (m/s);
-    valid : (m,) bool; pos_error : (m, 3) injected ENU position error (m), vel_error : (m, 3) (m/s);
-    fault : (m,) bool, True where any fault is active.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        (m,) report times (s).
+    pos : numpy.ndarray
+        (m, 3) [lat, lon, h] (rad, rad, m); NaN during an outage.
+    vel : numpy.ndarray
+        (m, 3) ENU velocity (m/s); NaN during an outage.
+    valid : numpy.ndarray
+        (m,) bool, False during an outage.
+    pos_error : numpy.ndarray
+        (m, 3) injected ENU position error (m).
+    vel_error : numpy.ndarray
+        (m, 3) injected ENU velocity error (m/s).
+    fault : numpy.ndarray
+        (m,) bool, True where any fault is active.
     """
 
     t: np.ndarray
@@ -91,11 +142,30 @@ class GnssData:
 
 @dataclass(frozen=True)
 class GnssReceiver:
-    """GNSS receiver model.
+    """GNSS receiver model (Book §6.3, §6.4).
 
-    rate_hz : fix rate (Hz); pos_sigma_m : (3,) ENU position noise std (m);
-    vel_sigma_m_s : (3,) ENU velocity noise std (m/s); latency_s : processing delay (s);
-    outages : sequence of (start, end) s; faults : sequence of GnssFault.
+    Attributes
+    ----------
+    rate_hz : float
+        Fix rate (Hz).
+    pos_sigma_m : tuple of float
+        (3,) ENU position noise standard deviation (m).
+    vel_sigma_m_s : tuple of float
+        (3,) ENU velocity noise standard deviation (m/s).
+    latency_s : float
+        Processing delay (s): a fix reported at t describes the truth at t - latency.
+    outages : tuple
+        (start, end) intervals (s) without valid fixes.
+    faults : tuple of GnssFault
+        Faults injected into the fixes.
+
+    Raises
+    ------
+    ValueError
+        If the rate is not positive, a noise level or the latency is negative, or an outage is not
+        (start, end) with end > start.
+    TypeError
+        If ``faults`` holds anything but :class:`GnssFault`.
     """
 
     rate_hz: float = 1.0
@@ -119,7 +189,25 @@ class GnssReceiver:
             raise TypeError("faults must be a sequence of GnssFault")
 
     def measure(self, truth: MotionTruth, rng=None) -> GnssData:
-        """Sample ``truth`` at the fix rate (fixes from t = latency to the end of the record)."""
+        """Sample ``truth`` at the fix rate (fixes from t = latency to the end of the record).
+
+        Parameters
+        ----------
+        truth : MotionTruth
+            The true motion the fixes describe.
+        rng : seed or numpy.random.Generator, optional
+            Source of the white fix errors.
+
+        Returns
+        -------
+        GnssData
+            The fixes with the errors and faults injected, and outages marked invalid.
+
+        Raises
+        ------
+        TypeError
+            If ``truth`` is not a :class:`~fogbook.sim.motion.MotionTruth`.
+        """
         if not isinstance(truth, MotionTruth):
             raise TypeError(f"truth must be a MotionTruth, got {type(truth).__name__}")
         gen = as_rng(rng)

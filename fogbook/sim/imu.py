@@ -45,6 +45,7 @@ class AccelSpec(SensorSpec):
     k2_ug_per_g2 : second-order nonlinearity K2 (ug/g^2): adds K2 a^2.
     temp_coeff_ug_per_degC, temp_ref_degC : bias temperature sensitivity and reference.
     quant_m_s : velocity quantum (m/s per pulse); 0 = none.
+    bi_tau_min_s, bi_tau_max_s : band (s) over which the bias-instability Allan curve is flat.
     """
 
     bias_ug: float = 0.0
@@ -101,7 +102,33 @@ def _accel_error_increments(spec: AccelSpec, n: int, dt: float, rng: np.random.G
 
 
 def simulate_accel_error(spec: AccelSpec, n: int, fs: float, rng=None, output: str = "rate") -> np.ndarray:
-    """Error-only output of one accelerometer with zero input: m/s^2 ("rate") or m/s ("increment")."""
+    """Error-only output of one accelerometer with zero input: m/s^2 ("rate") or m/s ("increment").
+
+    Parameters
+    ----------
+    spec : AccelSpec
+        The accelerometer's error spec (bias, VRW, bias instability, velocity quantum are used).
+    n : int
+        Number of samples, >= 1.
+    fs : float
+        Sampling rate (Hz), > 0.
+    rng : int, numpy.random.Generator or None, optional
+        Seed or generator of the random terms; None draws a fresh one.
+    output : {"rate", "increment"}, optional
+        "rate" (default): interval-mean specific-force errors (m/s^2); "increment": velocity increments (m/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        The error output, shape (n,).
+
+    Raises
+    ------
+    TypeError
+        If ``spec`` is not an AccelSpec, or ``n`` is not an integer.
+    ValueError
+        If ``n`` < 1, ``fs`` is not > 0, or ``output`` is not one of the choices.
+    """
     if not isinstance(spec, AccelSpec):
         raise TypeError(f"spec must be an AccelSpec, got {type(spec).__name__}")
     n = check_int(n, "n", minimum=1)
@@ -121,6 +148,27 @@ def misalignment_matrix(xy: float = 0.0, xz: float = 0.0, yx: float = 0.0, yz: f
 
     Row i is sensor axis i expressed in body axes: ``xy`` is the tilt of the x sensor axis
     towards body y, and so on.
+
+    Parameters
+    ----------
+    xy, xz : float, optional
+        Tilt of the x sensor axis towards body y and body z (rad); default 0.
+    yx, yz : float, optional
+        Tilt of the y sensor axis towards body x and body z (rad); default 0.
+    zx, zy : float, optional
+        Tilt of the z sensor axis towards body x and body y (rad); default 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        M, shape (3, 3): the identity with the six angles off the diagonal (M[0, 1] = xy, ...).
+
+    Raises
+    ------
+    TypeError
+        If an angle is not a real number.
+    ValueError
+        If an angle is not finite.
     """
     m = np.eye(3)
     for (i, j), v, name in zip([(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)], (xy, xz, yx, yz, zx, zy),
@@ -135,8 +183,10 @@ class ImuData(IncrementSeries):
 
     Attributes
     ----------
-    t : (n+1,) node times (s); dt : output interval (s);
-    dtheta : (n, 3) angle increments (rad); dv : (n, 3) velocity increments (m/s).
+    t : (n+1,) node times (s).
+    dt : output interval (s).
+    dtheta : (n, 3) angle increments (rad).
+    dv : (n, 3) velocity increments (m/s).
     """
 
     t: np.ndarray
@@ -177,6 +227,25 @@ def field_in_body(truth: MotionTruth, field_n_mT) -> np.ndarray:
     B^b_k = (C_nb(t_k) + C_nb(t_k+1)) B^n / 2 (trapezoid): exact wherever the attitude is constant
     over the interval (a dwell), second order in the rotation over it otherwise. For the Faraday
     term of :meth:`Imu.measure` (Book §7.1.2: the geomagnetic field, ~0.05 mT, seen by a turning table).
+
+    Parameters
+    ----------
+    truth : MotionTruth
+        The motion whose attitude q_bn at the nodes turns the field into body axes.
+    field_n_mT : array_like
+        The field in the navigation frame (mT, ENU), shape (3,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Interval-mean body-frame field (mT), shape (n, 3).
+
+    Raises
+    ------
+    TypeError
+        If ``truth`` is not a MotionTruth, or ``field_n_mT`` is not real numeric.
+    ValueError
+        If ``field_n_mT`` does not have shape (3,) or holds NaN/inf.
     """
     if not isinstance(truth, MotionTruth):
         raise TypeError(f"truth must be a MotionTruth, got {type(truth).__name__}")
@@ -220,6 +289,33 @@ class Imu:
         means; :func:`field_in_body` for a field fixed in the navigation frame) drives the Faraday
         term: gyro i adds k_a B_i + k_1 B_(i+1) + k_2 B_(i+2) (indices mod 3,
         ``FogSpec.magnetic_deg_h_per_mT``).
+
+        Parameters
+        ----------
+        truth : MotionTruth
+            The exact motion; its n intervals of length dt give n raw samples.
+        rng : int, numpy.random.Generator or None, optional
+            Seed or generator of all random terms; None draws a fresh one.
+        temperature : float or array_like, optional
+            Sensor temperature (degC), a scalar or shape (n,); default None (no thermal bias).
+        decimate : int, optional
+            Number of raw samples summed per output sample, >= 1 and <= n; default 1.
+        magnetic_field_mT : array_like, optional
+            Body-frame magnetic field (mT), shape (3,) or (n, 3); default None (no Faraday term).
+
+        Returns
+        -------
+        ImuData
+            Angle increments (rad) and velocity increments (m/s), n // decimate of them, output interval
+            decimate * dt (s).
+
+        Raises
+        ------
+        TypeError
+            If ``truth`` is not a MotionTruth, or ``decimate`` is not an integer.
+        ValueError
+            If ``temperature`` is neither a scalar nor of shape (n,), a gyro's sinusoid is at or above the
+            Nyquist frequency 1/(2 dt), ``magnetic_field_mT`` has the wrong shape, or ``decimate`` < 1 or > n.
         """
         if not isinstance(truth, MotionTruth):
             raise TypeError(f"truth must be a MotionTruth, got {type(truth).__name__}")

@@ -65,6 +65,13 @@ class MotionTruth(IncrementSeries):
     pos : (n+1, 3) position [lat (rad), lon (rad), h (m)].
     dtheta : (n, 3) ideal angular increments (rad), Earth rate included.
     dv : (n, 3) ideal velocity increments of specific force (m/s), gravity reaction included.
+
+    Raises
+    ------
+    ValueError
+        If an array's shape does not match n = len(dtheta) as listed above, or ``dt`` is not > 0.
+    TypeError
+        If ``dt`` is not a real number.
     """
 
     t: np.ndarray
@@ -97,6 +104,18 @@ def body_rate_from_euler(euler, euler_rate) -> np.ndarray:
     For C_bn = C_z(psi) C_x(theta) C_y(gamma):
     omega_nb^b = C_y(gamma)^T [theta', 0, 0] + C_y(gamma)^T C_x(theta)^T [0, 0, psi'] + [0, gamma', 0], i.e.
     [cg theta' - sg ct psi',  gamma' + st psi',  sg theta' + cg ct psi'].
+
+    Parameters
+    ----------
+    euler : array_like
+        Euler angles [pitch theta, roll gamma, yaw psi] (rad), shape (..., 3).
+    euler_rate : array_like
+        Their time derivatives (rad/s), shape (..., 3), broadcastable with ``euler``.
+
+    Returns
+    -------
+    numpy.ndarray
+        omega_nb^b (rad/s), shape (..., 3) (the broadcast of the two inputs).
     """
     e = as_vectors(euler, "euler")
     r = as_vectors(euler_rate, "euler_rate")
@@ -271,8 +290,15 @@ def static(duration: float, fs: float, lat: float, lon: float = 0.0, h: float = 
     fs : float
         IMU rate (Hz).
     lat, lon, h : float
-        Geodetic latitude, longitude (rad) and height (m).
-    euler : (3,) [pitch, roll, yaw] (rad)
+        Geodetic latitude, longitude (rad) and height (m); ``lon`` and ``h`` default to 0.
+    euler : array_like, optional
+        Constant attitude [pitch, roll, yaw] (rad), shape (3,); default level, yaw 0.
+
+    Returns
+    -------
+    MotionTruth
+        Constant attitude, zero velocity, fixed position and constant increments over round(duration * fs)
+        intervals.
     """
     lat, lon, h = _check_site(lat, lon, h)
     e = check_angles_rad(as_array(euler, "euler", shape=(3,), ndim=1), "euler")
@@ -361,6 +387,48 @@ def ship_sway(duration: float, fs: float, lat: float, lon: float = 0.0, h: float
 
     euler(t) = euler0 + amplitude * sin(2 pi t / period + phase) per axis [pitch, roll, yaw];
     h(t) = h + heave_amplitude * sin(2 pi t / heave_period + heave_phase). Angles in rad, m, s.
+
+    Parameters
+    ----------
+    duration : float
+        Record length (s), > 0; the number of IMU intervals is round(duration * fs) >= 1.
+    fs : float
+        IMU rate (Hz), > 0.
+    lat : float
+        Geodetic latitude (rad), in [-pi/2, pi/2].
+    lon : float, optional
+        Longitude (rad), in [-2 pi, 2 pi]; default 0.
+    h : float, optional
+        Height above the ellipsoid (m), in [-1e4, 1e5]; default 0.
+    euler0 : array_like, optional
+        Mean attitude [pitch, roll, yaw] (rad), shape (3,); default (0, 0, 0).
+    amplitude : array_like, optional
+        Sway amplitude per Euler angle (rad), shape (3,); default (0, 0, 0) (no sway).
+    period : array_like, optional
+        Sway period per Euler angle (s), shape (3,), each > 0; default (8, 10, 12).
+    phase : array_like, optional
+        Sway phase per Euler angle (rad), shape (3,); default (0, 0, 0).
+    heave_amplitude : float, optional
+        Heave amplitude (m), >= 0; default 0.
+    heave_period : float, optional
+        Heave period (s), > 0; default 6.
+    heave_phase : float, optional
+        Heave phase (rad); default 0.
+
+    Returns
+    -------
+    MotionTruth
+        The exact truth over round(duration * fs) intervals.
+
+    Raises
+    ------
+    ValueError
+        If ``lat``/``lon``/``h`` are out of range (a latitude or longitude that is plausible in degrees but not
+        in rad is refused as degrees), a ``period`` is not > 0, ``heave_amplitude``
+        < 0, ``heave_period`` <= 0, ``duration``/``fs`` are not > 0 or give no sample, or an array has the
+        wrong shape or non-finite values, or an angle of ``euler0``/``amplitude`` exceeds 2 pi rad (degrees).
+    TypeError
+        If an argument is not real numeric.
     """
     lat, lon, h = _check_site(lat, lon, h)
     e0 = check_angles_rad(as_array(euler0, "euler0", ndim=1, shape=(3,)), "euler0")
@@ -414,6 +482,53 @@ def moored_ship(duration: float, fs: float, lat: float, lon: float = 0.0, h: flo
     mooring point). Velocity and acceleration are the exact time derivatives of that position (as in
     the other motions), so the increments carry the lever-arm accelerations w' x r + w x (w x r) and
     the linear motion exactly, to the order of the quadrature. All angles in rad.
+
+    Parameters
+    ----------
+    duration : float
+        Record length (s), > 0; the number of IMU intervals is round(duration * fs) >= 1.
+    fs : float
+        IMU rate (Hz), > 0.
+    lat : float
+        Latitude of the mooring point (rad), in [-pi/2, pi/2].
+    lon : float, optional
+        Longitude of the mooring point (rad), in [-2 pi, 2 pi]; default 0.
+    h : float, optional
+        Height of the mooring point (m), in [-1e4, 1e5]; default 0.
+    euler0 : array_like, optional
+        Mean attitude [pitch, roll, yaw] (rad), shape (3,); default (0, 0, 0).
+    amplitude : array_like, optional
+        Angular sway amplitude per Euler angle (rad), shape (3,); default (0, 0, 0).
+    period : array_like, optional
+        Angular sway period per Euler angle (s), shape (3,), each > 0; default (8, 10, 12).
+    phase : array_like, optional
+        Angular sway phase per Euler angle (rad), shape (3,); default (0, 0, 0).
+    linear_amplitude : array_like, optional
+        Amplitude of [sway, surge, heave] of the rotation centre (m), shape (3,), each in [0, 50];
+        default (0, 0, 0).
+    linear_period : array_like, optional
+        Periods of [sway, surge, heave] (s), shape (3,), each > 0; default (9, 11, 7).
+    linear_phase : array_like, optional
+        Phases of [sway, surge, heave] (rad), shape (3,); default (0, 0, 0).
+    lever_arm : array_like, optional
+        IMU position r relative to the rotation centre in body axes (m), shape (3,), |r_i| <= 200;
+        default (0, 0, 0).
+
+    Returns
+    -------
+    MotionTruth
+        The exact truth of the IMU over round(duration * fs) intervals.
+
+    Raises
+    ------
+    ValueError
+        If ``lat``/``lon``/``h`` are out of range (a latitude or longitude that is plausible in degrees but not
+        in rad is refused as degrees), a period is not > 0, a
+        ``linear_amplitude`` is negative or > 50 m, a ``lever_arm`` component exceeds 200 m, ``duration``/``fs``
+        are not > 0 or give no sample, or an array has the wrong shape or non-finite values, or an angle of
+        ``euler0``/``amplitude`` exceeds 2 pi rad (degrees).
+    TypeError
+        If an argument is not real numeric.
     """
     lat, lon, h = _check_site(lat, lon, h)
     e0 = check_angles_rad(as_array(euler0, "euler0", ndim=1, shape=(3,)), "euler0")
@@ -482,6 +597,54 @@ def vehicle_sway(duration: float, fs: float, lat: float, lon: float = 0.0, h: fl
         The steps add to the rocking; they draw nothing from ``rng`` (the rocking of a given seed is
         the same with or without them). Their boundaries are quadrature breaks, so the increments
         stay exact whether or not they fall on the sample grid.
+
+    Parameters
+    ----------
+    duration : float
+        Record length (s), > 0; the number of IMU intervals is round(duration * fs) >= 1.
+    fs : float
+        IMU rate (Hz), > 0.
+    lat : float
+        Geodetic latitude (rad), in [-pi/2, pi/2].
+    lon : float, optional
+        Longitude (rad), in [-2 pi, 2 pi]; default 0.
+    h : float, optional
+        Height above the ellipsoid (m), in [-1e4, 1e5]; default 0.
+    euler0 : array_like, optional
+        Mean attitude [pitch, roll, yaw] (rad), shape (3,); default (0, 0, 0).
+    rng : int, numpy.random.Generator or None, optional
+        Seed or generator of the random rocking frequencies and phases; None draws a fresh one.
+    rocking_rms : array_like, optional
+        RMS of the rocking per Euler angle (rad), shape (3,), each >= 0; default (2e-4, 2e-4, 5e-5).
+    rocking_band : array_like, optional
+        (f_lo, f_hi) band of the rocking frequencies (Hz), 0 < f_lo < f_hi; default (0.2, 2).
+    n_rocking : int, optional
+        Number of sinusoids per angle, >= 1; default 8.
+    engine_freq : float, optional
+        Engine vibration frequency (Hz), > 0; default 25.
+    engine_amplitude : array_like, optional
+        Angular engine vibration amplitude per Euler angle (rad), shape (3,); default (5e-6, 5e-6, 2e-6).
+    engine_heave : float, optional
+        Vertical engine vibration amplitude (m), >= 0; default 2e-5.
+    steps : sequence of (float, float, float, float), optional
+        Settling steps ``(t_start_s, duration_s, dpitch_rad, droll_rad)`` as described above; t_start_s >= 0,
+        duration_s > 0, |dpitch_rad|, |droll_rad| <= 0.2 rad; default none.
+
+    Returns
+    -------
+    MotionTruth
+        The exact truth over round(duration * fs) intervals.
+
+    Raises
+    ------
+    ValueError
+        If ``lat``/``lon``/``h`` are out of range (a latitude or longitude that is plausible in degrees but not
+        in rad is refused as degrees), a ``rocking_rms`` is negative,
+        ``rocking_band`` is not 0 < f_lo < f_hi, ``n_rocking`` < 1, ``engine_freq`` <= 0, ``engine_heave`` < 0,
+        a step is out of the ranges above, ``duration``/``fs`` are not > 0 or give no sample, or an array has
+        the wrong shape or non-finite values, or an angle of ``euler0`` exceeds 2 pi rad (degrees).
+    TypeError
+        If an argument is not real numeric, or ``n_rocking`` is not an integer.
     """
     lat, lon, h = _check_site(lat, lon, h)
     gen = as_rng(rng)
@@ -554,10 +717,45 @@ def turntable(positions, dwell: float, slew: float, fs: float, lat: float, lon: 
     feed the exact-truth quadrature. The table axis plus the top tilt must stay within 90 deg of
     the vertical over the run (the pitch of C_bn stays off +-90 deg).
 
+    Parameters
+    ----------
+    positions : array_like
+        Table yaw angle of each position (rad), shape (n_positions,), n_positions >= 1.
+    dwell : float
+        Time held at each position (s), > 0.
+    slew : float
+        Time of each move between positions (s), >= 0; > 0 when there is more than one position.
+    fs : float
+        IMU rate (Hz), > 0.
+    lat : float
+        Geodetic latitude (rad), in [-pi/2, pi/2].
+    lon : float, optional
+        Longitude (rad), in [-2 pi, 2 pi]; default 0.
+    h : float, optional
+        Height above the ellipsoid (m), in [-1e4, 1e5]; default 0.
+    pitch, roll : float, optional
+        Tilt of the table top on the table axis (rad), pitch in [-pi/2, pi/2], roll in [-pi, pi]; default 0.
+    base_pitch, base_roll : float, optional
+        Tilt of the table axis in the navigation frame (rad), each in [-pi/2, pi/2]; default 0.
+    base_rate : array_like, optional
+        Slow rotation of the base (rad/s, ENU), shape (3,); default (0, 0, 0).
+
     Returns
     -------
     truth : MotionTruth
+        The exact truth over the whole run (n_positions dwells and n_positions - 1 slews).
     windows : (n_positions, 2) int array of [first, last+1] sample indices of each dwell.
+
+    Raises
+    ------
+    ValueError
+        If ``lat``/``lon``/``h`` are out of range (a latitude or longitude that is plausible in degrees but not
+        in rad is refused as degrees), ``slew`` is 0 with more than
+        one position, ``dwell``/``fs`` are not > 0, ``slew`` < 0, a tilt is out of range (or looks like
+        degrees), the base and top tilts together come within 0.01 rad of 90 deg from level over the run, or
+        an array has the wrong shape or non-finite values, or a position exceeds 2 pi rad (degrees).
+    TypeError
+        If an argument is not real numeric.
     """
     pos_arr = check_angles_rad(as_array(positions, "positions", ndim=1, min_len=1), "positions")
     dwell = check_positive(dwell, "dwell")
@@ -651,6 +849,24 @@ class Segment:
     ``dheight`` (m), each with the smooth profile S(t/T) = t/T - sin(2 pi t/T)/(2 pi), whose
     rate is zero at both ends, so legs join smoothly. Use the helpers :meth:`accelerate`,
     :meth:`cruise`, :meth:`turn`, :meth:`climb`, or combine changes in one segment.
+
+    Parameters
+    ----------
+    duration : float
+        Length T of the leg (s), > 0.
+    dspeed : float, optional
+        Change of horizontal speed over the leg (m/s); default 0.
+    dheading : float, optional
+        Change of heading (rad, positive = left turn); default 0.
+    dheight : float, optional
+        Change of height (m); default 0.
+
+    Raises
+    ------
+    ValueError
+        If ``duration`` is not > 0, or ``dspeed``, ``dheading`` or ``dheight`` is not finite.
+    TypeError
+        If a field is not a real number (a bool is refused).
     """
 
     duration: float
@@ -669,18 +885,72 @@ class Segment:
 
     @classmethod
     def accelerate(cls, duration: float, dspeed: float) -> "Segment":
+        """A leg that changes the speed only.
+
+        Parameters
+        ----------
+        duration : float
+            Length of the leg (s), > 0.
+        dspeed : float
+            Speed change (m/s); negative brakes.
+
+        Returns
+        -------
+        Segment
+            The leg, heading and height unchanged.
+        """
         return cls(duration, dspeed=dspeed)
 
     @classmethod
     def cruise(cls, duration: float) -> "Segment":
+        """A leg at constant speed, heading and height.
+
+        Parameters
+        ----------
+        duration : float
+            Length of the leg (s), > 0.
+
+        Returns
+        -------
+        Segment
+            The leg with no changes.
+        """
         return cls(duration)
 
     @classmethod
     def turn(cls, duration: float, dheading: float) -> "Segment":
+        """A leg that changes the heading only.
+
+        Parameters
+        ----------
+        duration : float
+            Length of the leg (s), > 0.
+        dheading : float
+            Heading change (rad, positive = left turn).
+
+        Returns
+        -------
+        Segment
+            The leg, speed and height unchanged.
+        """
         return cls(duration, dheading=dheading)
 
     @classmethod
     def climb(cls, duration: float, dheight: float) -> "Segment":
+        """A leg that changes the height only.
+
+        Parameters
+        ----------
+        duration : float
+            Length of the leg (s), > 0.
+        dheight : float
+            Height change (m); negative descends.
+
+        Returns
+        -------
+        Segment
+            The leg, speed and heading unchanged.
+        """
         return cls(duration, dheight=dheight)
 
 
@@ -721,6 +991,36 @@ def driven(segments: Sequence[Segment], fs: float, lat: float, lon: float = 0.0,
     v_n = [-v_h sin psi, v_h cos psi, v_U] and its derivative are analytic; the position is the
     integral of lat' = v_N/(R_M + h), lon' = v_E/((R_N + h) cos L), h' = v_U by an 8th-order
     Dormand-Prince integrator (rtol 1e-12, dense output) segment by segment.
+
+    Parameters
+    ----------
+    segments : sequence of Segment
+        The legs in order, at least one; the run lasts their total duration.
+    fs : float
+        IMU rate (Hz), > 0.
+    lat : float
+        Start latitude (rad), in [-pi/2, pi/2].
+    lon : float, optional
+        Start longitude (rad), in [-2 pi, 2 pi]; default 0.
+    h : float, optional
+        Start height (m), in [-1e4, 1e5]; default 0.
+    speed0 : float, optional
+        Initial horizontal speed (m/s), >= 0; default 0 (start at rest).
+    heading0 : float, optional
+        Initial heading (rad, positive west of north), finite; default 0 (north).
+
+    Returns
+    -------
+    MotionTruth
+        The exact truth over round(total duration * fs) intervals.
+
+    Raises
+    ------
+    TypeError
+        If ``segments`` is empty or holds something other than :class:`Segment`, or a number is not real.
+    ValueError
+        If the start site is out of range (or looks like degrees), ``speed0`` < 0, ``heading0`` is not
+        finite, ``fs`` is not > 0, or the segments make the speed negative.
     """
     from scipy.integrate import solve_ivp  # lazy: scipy.integrate costs ~0.2 s; fogbook.sim loads numpy only
 
@@ -812,6 +1112,23 @@ def coning_motion(half_angle: float, cone_rate: float, duration: float, fs: floa
 
     Wraps :class:`fogbook.exact_motion.ConingMotion` (exact closed-form increments). The "navigation"
     frame here is the inertial frame: q_bn holds q_ib, velocity, position and dv are zero.
+
+    Parameters
+    ----------
+    half_angle : float
+        Cone half-angle (rad), in [0, pi/2].
+    cone_rate : float
+        Coning angular frequency (rad/s).
+    duration : float
+        Record length (s), > 0; the number of IMU intervals is round(duration * fs) >= 1.
+    fs : float
+        IMU rate (Hz), > 0.
+
+    Returns
+    -------
+    MotionTruth
+        Inertial attitude q_ib and exact angular increments over round(duration * fs) intervals; velocity,
+        position and dv are zero.
     """
     motion = ConingMotion(half_angle, cone_rate)
     dt, n = _sample_grid(duration, fs)

@@ -32,13 +32,28 @@ ZERO_CELSIUS = 273.15
 
 @dataclass(frozen=True)
 class StressSpec:
-    """Degradation model of a FOG batch under accelerated stress (deg/h units for bias and noise).
+    """Degradation model of a FOG batch under accelerated stress (Book §6.2; deg/h units for bias and noise).
 
-    bias0_deg_h : initial bias; drift_deg_h_per_h : bias drift per hour of equivalent age;
-    noise0_deg_h : std of one recorded point at the start; noise_growth_per_h : relative
-    growth of that std per hour of equivalent age; activation_energy_ev : Ea;
-    ref_temp_degC : reference temperature of the equivalent age; unit_spread : log-normal
-    sigma of the drift across units; outlier_prob, outlier_scale : outlier rate and size (in sigma).
+    Attributes
+    ----------
+    bias0_deg_h : float
+        Initial bias (deg/h).
+    drift_deg_h_per_h : float
+        Bias drift per hour of equivalent age (deg/h per h).
+    noise0_deg_h : float
+        Standard deviation of one recorded point at the start (deg/h).
+    noise_growth_per_h : float
+        Relative growth of that standard deviation per hour of equivalent age.
+    activation_energy_ev : float
+        Arrhenius activation energy Ea (eV).
+    ref_temp_degC : float
+        Reference temperature of the equivalent age (degC).
+    unit_spread : float
+        Log-normal sigma of the drift rate across units.
+    outlier_prob : float
+        Fraction of recorded points hit by an outlier (0 to 1).
+    outlier_scale : float
+        Outlier size, in standard deviations of the point.
     """
 
     bias0_deg_h: float = 0.05
@@ -60,12 +75,24 @@ class StressSpec:
 
 @dataclass(frozen=True)
 class StressRecord:
-    """Accelerated-stress test record.
+    """Accelerated-stress test record (Book §6.2).
 
-    t : (n,) time of each recorded point (s, at the end of its averaging interval);
-    temperature : (n,) degC; age : (n,) equivalent age at the reference temperature (s);
-    value : (units, n) recorded bias (deg/h); true_bias : (units, n) noise-free bias (deg/h);
-    sigma : (n,) noise std at each point (deg/h, for unit drift 1x); outlier : (units, n) bool.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        (n,) time of each recorded point (s, at the end of its averaging interval).
+    temperature : numpy.ndarray
+        (n,) chamber temperature (degC).
+    age : numpy.ndarray
+        (n,) equivalent age at the reference temperature (s).
+    value : numpy.ndarray
+        (units, n) recorded bias (deg/h).
+    true_bias : numpy.ndarray
+        (units, n) noise-free bias (deg/h).
+    sigma : numpy.ndarray
+        (n,) noise standard deviation at each point (deg/h).
+    outlier : numpy.ndarray
+        (units, n) bool, True where an outlier was added.
     """
 
     t: np.ndarray
@@ -78,7 +105,27 @@ class StressRecord:
 
 
 def acceleration_factor(temperature_degC, activation_energy_ev: float, ref_temp_degC: float = 25.0) -> np.ndarray:
-    """Arrhenius acceleration factor AF = exp(Ea/k_B (1/T_ref - 1/T)), temperatures in degC."""
+    """Arrhenius acceleration factor AF = exp(Ea/k_B (1/T_ref - 1/T)) of an accelerated-stress test (Book §6.2).
+
+    Parameters
+    ----------
+    temperature_degC : float or array_like
+        Test temperature(s) T (degC).
+    activation_energy_ev : float
+        Activation energy Ea (eV), >= 0.
+    ref_temp_degC : float, optional
+        Reference temperature T_ref (degC).
+
+    Returns
+    -------
+    numpy.ndarray
+        AF, the factor by which ageing at T outpaces ageing at T_ref (same shape as ``temperature_degC``).
+
+    Raises
+    ------
+    ValueError
+        If a temperature is not above absolute zero or ``activation_energy_ev`` is negative.
+    """
     t = as_array(temperature_degC, "temperature_degC") + ZERO_CELSIUS
     if np.any(t <= 0):
         raise ValueError("temperature_degC must be above absolute zero")
@@ -100,6 +147,18 @@ def simulate_stress_test(spec: StressSpec, profile, sample_interval: float = 60.
     n_units : int
         Number of gyros tested together.
     rng : seed or Generator
+
+    Returns
+    -------
+    StressRecord
+        The recorded points of every unit with their noise-free bias, noise level and outlier flags.
+
+    Raises
+    ------
+    TypeError
+        If ``spec`` is not a :class:`StressSpec`.
+    ValueError
+        If a profile duration is not positive, or the profile is shorter than one ``sample_interval``.
     """
     if not isinstance(spec, StressSpec):
         raise TypeError(f"spec must be a StressSpec, got {type(spec).__name__}")

@@ -107,14 +107,38 @@ class ThermalSpec:
         return np.array([self.scale_factor_ppm_per_degC, self.scale_factor_ppm_per_degC2]) * PPM
 
     def bias(self, temperature, temperature_rate) -> np.ndarray:
-        """b(T, dT/dt) (rad/s) at coil temperature T (degC) and rate dT/dt (degC/s)."""
+        """b(T, dT/dt) (rad/s) at coil temperature T (degC) and rate dT/dt (degC/s).
+
+        Parameters
+        ----------
+        temperature : array_like
+            Coil temperature T (degC), any shape.
+        temperature_rate : array_like
+            Coil temperature rate dT/dt (degC/s), broadcastable with ``temperature``.
+
+        Returns
+        -------
+        numpy.ndarray
+            k_1 (T - T_ref) + k_2 (T - T_ref)^2 + k_S dT/dt (rad/s), the broadcast shape of the inputs.
+        """
         d = as_array(temperature, "temperature") - self.temp_ref_degC
         rate = as_array(temperature_rate, "temperature_rate")
         k1, k2 = self.bias_coefficients
         return k1 * d + k2 * d * d + self.shupe * rate
 
     def scale_factor_error(self, temperature) -> np.ndarray:
-        """s(T), the relative scale-factor error at coil temperature T (degC)."""
+        """s(T), the relative scale-factor error at coil temperature T (degC).
+
+        Parameters
+        ----------
+        temperature : array_like
+            Coil temperature T (degC), any shape.
+
+        Returns
+        -------
+        numpy.ndarray
+            s_1 (T - T_ref) + s_2 (T - T_ref)^2 (dimensionless), same shape as ``temperature``.
+        """
         d = as_array(temperature, "temperature") - self.temp_ref_degC
         s1, s2 = self.scale_factor_coefficients
         return s1 * d + s2 * d * d
@@ -123,7 +147,21 @@ class ThermalSpec:
 @dataclass(frozen=True)
 class ThermalProfile:
     """A piecewise-linear chamber temperature: ``times`` (s, increasing from 0) and ``temperatures`` (degC)
-    at its corners; between corners the temperature is linear."""
+    at its corners; between corners the temperature is linear.
+
+    Attributes
+    ----------
+    times : numpy.ndarray
+        Corner times (s), shape (m,), m >= 2, starting at 0 and strictly increasing.
+    temperatures : numpy.ndarray
+        Chamber temperature at each corner (degC), shape (m,).
+
+    Raises
+    ------
+    ValueError
+        If ``times`` is not 1-D with at least 2 values, does not start at 0 or does not increase strictly, or
+        ``temperatures`` does not have the same length, or a value is not finite.
+    """
 
     times: np.ndarray
     temperatures: np.ndarray
@@ -138,10 +176,22 @@ class ThermalProfile:
 
     @property
     def duration(self) -> float:
+        """Length of the profile, the last corner time (s)."""
         return float(self.times[-1])
 
     def chamber(self, t) -> np.ndarray:
-        """Chamber temperature (degC) at times ``t`` (s)."""
+        """Chamber temperature (degC) at times ``t`` (s).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s), any shape; outside the profile the end temperatures hold.
+
+        Returns
+        -------
+        numpy.ndarray
+            Chamber temperature (degC), same shape as ``t``, linear between the corners.
+        """
         return np.interp(as_array(t, "t"), self.times, self.temperatures)
 
     def coil(self, t, time_constant_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -149,6 +199,25 @@ class ThermalProfile:
         first-order lag ``time_constant_s`` (closed form on each linear piece, see the module docstring).
 
         With no lag the rate is the slope of the piece (at a corner: of the piece that starts there).
+
+        Parameters
+        ----------
+        t : array_like
+            Times (s), shape (k,), each within 0 .. :attr:`duration`.
+        time_constant_s : float, optional
+            Lag tau of the coil behind the chamber (s), >= 0; default 0 (the coil follows exactly).
+
+        Returns
+        -------
+        temperature : numpy.ndarray
+            Coil temperature (degC), shape (k,).
+        rate : numpy.ndarray
+            Coil temperature rate dT/dt (degC/s), shape (k,).
+
+        Raises
+        ------
+        ValueError
+            If a time lies outside the profile, ``t`` is not 1-D, or ``time_constant_s`` < 0.
         """
         t = as_array(t, "t", ndim=1)
         tau = check_nonnegative(time_constant_s, "time_constant_s")
@@ -179,6 +248,26 @@ def ramp_soak_profile(start_degC: float, steps) -> ThermalProfile:
     Each step ramps linearly to its target at the given rate (> 0; a target equal to the current temperature
     is a pure soak) and then holds it for ``soak_min`` minutes (>= 0). Example: the -40 .. +60 degC test at
     1 degC/min with one-hour soaks, ``ramp_soak_profile(20, [(-40, 1, 60), (60, 1, 60), (20, 1, 30)])``.
+
+    Parameters
+    ----------
+    start_degC : float
+        Chamber temperature at t = 0 (degC).
+    steps : array_like
+        Rows (target_degC, rate_degC_per_min, soak_min), shape (k, 3), k >= 1; rate > 0, soak >= 0.
+
+    Returns
+    -------
+    ThermalProfile
+        The corners of the ramps and soaks, times in s.
+
+    Raises
+    ------
+    ValueError
+        If ``steps`` is not of shape (k, 3) with k >= 1, a rate is not > 0, a soak is negative, a value is not
+        finite, or the steps neither change the temperature nor hold it for any time.
+    TypeError
+        If ``start_degC`` or ``steps`` is not real numeric.
     """
     temp = real_value(start_degC, "start_degC")
     rows = as_array(steps, "steps", ndim=2, shape=(None, 3), min_len=1)
@@ -201,11 +290,28 @@ def ramp_soak_profile(start_degC: float, steps) -> ThermalProfile:
 class ThermalRecord:
     """A simulated thermal test (Book §1.1.3), one value per output sample (interval means).
 
-    t : (n,) interval start times (s); chamber : (n,) chamber temperature (degC, interval mean);
-    temperature : (n,) coil temperature (degC, interval mean: what the gyro's temperature sensor reports);
-    temperature_rate : (n,) mean coil temperature rate (degC/s); input_rate : (n,) true input rate (rad/s);
-    output : (n,) or (runs, n) measured rate (rad/s); thermal_bias : (n,) b(T, dT/dt) (rad/s, interval
-    mean); scale_factor : (n,) s(T) (interval mean); seeds : the seeds of the runs (or None); fs (Hz).
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Interval start times (s), shape (n,).
+    chamber : numpy.ndarray
+        Chamber temperature (degC, interval mean), shape (n,).
+    temperature : numpy.ndarray
+        Coil temperature (degC, interval mean: what the gyro's temperature sensor reports), shape (n,).
+    temperature_rate : numpy.ndarray
+        Mean coil temperature rate (degC/s), shape (n,).
+    input_rate : numpy.ndarray
+        True input rate (rad/s), shape (n,).
+    output : numpy.ndarray
+        Measured rate (rad/s), shape (n,) for one run or (runs, n) with ``seeds``.
+    thermal_bias : numpy.ndarray
+        b(T, dT/dt) (rad/s, interval mean), shape (n,).
+    scale_factor : numpy.ndarray
+        s(T) (dimensionless, interval mean), shape (n,).
+    seeds : tuple of int or None
+        The seeds of the runs, or None for a single run drawn from ``rng``.
+    fs : float
+        Sampling rate (Hz).
     """
 
     t: np.ndarray
@@ -229,15 +335,35 @@ def simulate_thermal_test(gyro: FogSpec, thermal: ThermalSpec, profile: ThermalP
 
     Parameters
     ----------
-    gyro : FogSpec (noise, constant bias and scale factor; its ``temp_coeff_deg_h_per_degC`` is not used here:
-        the thermal model is ``thermal``)
+    gyro : FogSpec
+        Noise, constant bias and scale factor; its ``temp_coeff_deg_h_per_degC`` is not used here: the
+        thermal model is ``thermal``.
     thermal : ThermalSpec
-    profile : ThermalProfile (:func:`ramp_soak_profile`); the record covers floor(duration * fs) samples
-    fs : sampling rate (Hz)
-    rng : seed or Generator for one run (``output`` (n,))
-    input_rate : true input rate (rad/s): a scalar (a static test: the Earth-rate component along the axis)
-        or (n,) interval means (a rate table)
-    seeds : one seed per run: ``output`` (runs, n), run k drawing its noise from ``seeds[k]`` alone
+        The thermal bias, Shupe and scale-factor model and the coil's lag.
+    profile : ThermalProfile
+        The chamber profile (:func:`ramp_soak_profile`); the record covers floor(duration * fs) samples.
+    fs : float
+        Sampling rate (Hz), > 0; a sinusoid of ``gyro`` must lie below fs/2.
+    rng : int, numpy.random.Generator or None, optional
+        Seed or generator for one run (``output`` (n,)); ignored when ``seeds`` is given.
+    input_rate : float or array_like, optional
+        True input rate (rad/s): a scalar (a static test: the Earth-rate component along the axis) or (n,)
+        interval means (a rate table); default 0.
+    seeds : sequence of int, optional
+        One seed per run: ``output`` (runs, n), run k drawing its noise from ``seeds[k]`` alone.
+
+    Returns
+    -------
+    ThermalRecord
+        Interval-mean temperatures, thermal bias and scale-factor error and the measured output.
+
+    Raises
+    ------
+    TypeError
+        If ``gyro``, ``thermal`` or ``profile`` is not a FogSpec, ThermalSpec or ThermalProfile.
+    ValueError
+        If ``fs`` is not > 0, the gyro's sinusoid is at or above fs/2, the profile is shorter than one sample,
+        ``input_rate`` is 1-D but not one value per sample, or ``seeds`` is not valid.
     """
     if not isinstance(gyro, FogSpec):
         raise TypeError(f"gyro must be a FogSpec, got {type(gyro).__name__}")
@@ -292,6 +418,32 @@ def shupe_rate_error(temperature_rate_along_fiber, fiber_length_m: float, coil_d
     heating rate (degC/s) at equally spaced points from the fibre's clockwise entry (z = 0) to its other end
     (z = L), taken as linear between the points and integrated exactly (a product of two linear functions on
     each interval: h (r_0 g_0 / 3 + (r_0 g_1 + r_1 g_0) / 6 + r_1 g_1 / 3), g = 2 z - L).
+
+    Parameters
+    ----------
+    temperature_rate_along_fiber : array_like
+        dT/dt (degC/s) at equally spaced points from z = 0 to z = L, shape (m,), m >= 2.
+    fiber_length_m : float
+        Fibre length L (m), > 0.
+    coil_diameter_m : float
+        Mean coil diameter D (m), > 0.
+    group_index : float, optional
+        Fibre group index n_g, > 0; default 1.468.
+    thermo_optic_per_degC : float, optional
+        beta = dn/dT + n alpha of the fibre (1/degC); default :data:`SILICA_THERMO_OPTIC`.
+
+    Returns
+    -------
+    float
+        The Shupe rate error Omega_S (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If a length, diameter or group index is not > 0, or a value is not finite, or the rate array is not
+        1-D with >= 2 values.
+    TypeError
+        If an argument is not real numeric.
     """
     rate = as_array(temperature_rate_along_fiber, "temperature_rate_along_fiber", ndim=1, min_len=2)
     length = check_positive(fiber_length_m, "fiber_length_m")
@@ -308,7 +460,33 @@ def shupe_rate_error(temperature_rate_along_fiber, fiber_length_m: float, coil_d
 def shupe_linear_gradient(rate_difference: float, fiber_length_m: float, coil_diameter_m: float, *,
                           group_index: float = 1.468, thermo_optic_per_degC: float = SILICA_THERMO_OPTIC) -> float:
     """Closed form n_g beta L Delta(dT/dt) / (6 D) (rad/s) for a heating rate that grows linearly along the fibre by
-    ``rate_difference`` (degC/s) from its clockwise entry to its other end (Shupe 1980)."""
+    ``rate_difference`` (degC/s) from its clockwise entry to its other end (Shupe 1980).
+
+    Parameters
+    ----------
+    rate_difference : float
+        Delta(dT/dt), heating rate at z = L minus that at z = 0 (degC/s).
+    fiber_length_m : float
+        Fibre length L (m), > 0.
+    coil_diameter_m : float
+        Mean coil diameter D (m), > 0.
+    group_index : float, optional
+        Fibre group index n_g, > 0; default 1.468.
+    thermo_optic_per_degC : float, optional
+        beta = dn/dT + n alpha of the fibre (1/degC); default :data:`SILICA_THERMO_OPTIC`.
+
+    Returns
+    -------
+    float
+        The Shupe rate error Omega_S (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If a length, diameter or group index is not > 0, or a value is not finite.
+    TypeError
+        If an argument is not a real number.
+    """
     length = check_positive(fiber_length_m, "fiber_length_m")
     diameter = check_positive(coil_diameter_m, "coil_diameter_m")
     return (check_positive(group_index, "group_index") * real_value(thermo_optic_per_degC, "thermo_optic_per_degC")

@@ -76,9 +76,28 @@ def _run_generators(rng, n_runs: int, seeds) -> tuple[list[np.random.Generator],
 
 
 def run_method(name: str, dtheta, dv, dt, lat, *, history_step: float | None = None) -> al.AlignResult:
-    """Run coarse method ``name`` (one of METHODS) on a record: static without the motion check,
-    sway-compensated, or inertial-frame with the Wahba fit. ``history_step`` (s) spaces the attitude
-    history (default: each method's own)."""
+    """Run coarse method ``name`` (one of METHODS) on a record.
+
+    Static without the motion check, sway-compensated, or inertial-frame with the Wahba fit.
+
+    Parameters
+    ----------
+    name : str
+        The method.
+    dtheta, dv : (N, 3) array_like
+        Angle (rad) and velocity (m/s) increments.
+    dt : float
+        IMU sample interval (s).
+    lat : float
+        Latitude (rad).
+    history_step : float, optional
+        Spacing of the attitude history (s); default each method's own.
+
+    Returns
+    -------
+    fogbook.alignment.AlignResult
+        The alignment.
+    """
     step = {} if history_step is None else {"history_step": history_step}
     if name == "static":
         return al.static_align(dtheta, dv, dt, lat, check_motion=False, **step)
@@ -88,9 +107,29 @@ def run_method(name: str, dtheta, dv, dt, lat, *, history_step: float | None = N
 
 
 def method_errors(truth, data, lat, durations, methods=METHODS) -> np.ndarray:
-    """(len(methods), len(durations), 3) attitude errors (rad) of each method on the first T s of ``data``
-    (an ImuData or MotionTruth), against ``truth``'s attitude at T. Only the final attitude is used, so each
-    method's attitude history stops at the window's end (``history_step=T``: the same result, less work)."""
+    """(len(methods), len(durations), 3) attitude errors (rad) of each method on the first T s of ``data``.
+
+    Against ``truth``'s attitude at T. Only the final attitude is used, so each method's attitude history stops at
+    the window's end (``history_step=T``: the same result, less work).
+
+    Parameters
+    ----------
+    truth : fogbook.sim.MotionTruth
+        The exact motion.
+    data : ImuData or MotionTruth
+        The increments aligned.
+    lat : float
+        Latitude (rad).
+    durations : sequence of float
+        Windows (s).
+    methods : sequence of str
+        Names of METHODS.
+
+    Returns
+    -------
+    numpy.ndarray
+        The errors.
+    """
     out = np.empty((len(methods), len(durations), 3))
     for j, T in enumerate(durations):
         n = int(round(T / data.dt))
@@ -105,9 +144,16 @@ def method_errors(truth, data, lat, durations, methods=METHODS) -> np.ndarray:
 class SwayStudy:
     """Errors of the coarse methods on a parked, rocking vehicle against window length (Book §3.1.4).
 
-    errors : (runs, methods, durations, 3) attitude errors phi (rad); durations (s); methods names;
-    net_sway_heading : (runs, durations) the predicted net-sway heading error -Delta_E/(T W cos L) (rad);
-    seeds : the seed of each run when they were given (``seeds=``), else None.
+    Attributes
+    ----------
+    durations : numpy.ndarray
+        Windows (s).
+    methods : tuple of str
+        Method names.
+    errors : (runs, methods, durations, 3) attitude errors phi (rad).
+    net_sway_heading : (runs, durations) the predicted net-sway heading error -Delta_E/(T W cos L) (rad).
+    seeds : tuple of int or None
+        The seed of each run when they were given (``seeds=``), else None.
     """
 
     durations: np.ndarray
@@ -117,10 +163,23 @@ class SwayStudy:
     seeds: tuple | None = None
 
     def rms(self) -> np.ndarray:
-        """(methods, durations, 3) RMS over runs (rad)."""
+        """(methods, durations, 3) RMS over runs (rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            The RMS errors.
+        """
         return np.sqrt(np.mean(self.errors**2, axis=0))
 
     def summary(self) -> str:
+        """Each method's RMS phi at the longest window (arcsec).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         r = from_si(self.rms()[:, -1], "arcsec")
         return "; ".join(f"{m}: RMS phi at {self.durations[-1]:.0f} s = {np.round(r[i], 1)} arcsec"
                          for i, m in enumerate(self.methods))
@@ -128,12 +187,34 @@ class SwayStudy:
 
 def sway_window_study(durations=(30.0, 60.0, 120.0, 300.0), n_runs: int = 4, *, lat: float = 34.0 * DEG,
                       fs: float = 50.0, rocking_rms=(2e-4, 2e-4, 5e-5), rng=0, seeds=None) -> SwayStudy:
-    """``n_runs`` noise-free parked-vehicle records (:func:`fogbook.sim.vehicle_sway`, random yaw), each
-    aligned over each window by the static, sway-compensated and inertial-frame methods.
+    """Coarse methods on parked-vehicle records against window length (Book §3.1.4).
 
-    ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
-    attitude and rocking from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``); ``n_runs``
-    and ``rng`` are then not used."""
+    ``n_runs`` noise-free records (:func:`fogbook.sim.vehicle_sway`, random yaw), each aligned over each window by
+    the static, sway-compensated and inertial-frame methods.
+
+    Parameters
+    ----------
+    durations : sequence of float
+        Alignment windows T (s), all starting at 0.
+    n_runs : int
+        Records.
+    lat : float
+        Latitude (rad).
+    fs : float
+        IMU rate (Hz).
+    rocking_rms : (3,) array_like
+        RMS rocking per axis (rad).
+    rng : numpy.random.Generator or int
+        Source of the draws.
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws from ``seeds[k]`` alone, as the
+        one-run study with ``rng=seeds[k]``; ``n_runs`` and ``rng`` are then not used.
+
+    Returns
+    -------
+    SwayStudy
+        The errors.
+    """
     durations = as_array(durations, "durations", ndim=1, min_len=1)
     gens, seeds = _run_generators(rng, n_runs, seeds)
     errs, pred = [], []
@@ -155,12 +236,22 @@ def sway_window_study(durations=(30.0, 60.0, 120.0, 300.0), n_runs: int = 4, *, 
 class StepStudy:
     """Someone gets into a parked vehicle during its coarse alignment (Book §3.1.2, §3.1.4).
 
-    step : (t_start_s, duration_s, dpitch_rad, droll_rad) of the settling step; durations : windows T (s),
-    all starting at 0; methods : names (METHODS); errors : (methods, durations, 3) attitude errors phi (rad)
-    of the run with the step; errors_free : the same rocking (same seed) without it; step_n : (3,) the
-    step's own rotation in navigation axes [Delta_E, Delta_N, Delta_U] (rad); net_n : (durations, 3) the
-    net rotation over each window of the run with the step (rocking + step, rad); lat (rad);
-    t_inst, inst_err : the 1-s instantaneous alignment through the step (s, rad).
+    Attributes
+    ----------
+    step : tuple
+        (t_start_s, duration_s, dpitch_rad, droll_rad) of the settling step.
+    durations : numpy.ndarray
+        Windows T (s), all starting at 0.
+    methods : tuple of str
+        Names (METHODS).
+    errors : (methods, durations, 3) attitude errors phi (rad) of the run with the step.
+    errors_free : the same rocking (same seed) without it.
+    step_n : (3,) the step's own rotation in navigation axes [Delta_E, Delta_N, Delta_U] (rad).
+    net_n : (durations, 3) the net rotation over each window of the run with the step (rocking + step, rad).
+    lat : float
+        Latitude (rad).
+    t_inst, inst_err : numpy.ndarray
+        The 1-s instantaneous alignment through the step (s, rad).
     """
 
     step: tuple
@@ -175,31 +266,62 @@ class StepStudy:
     inst_err: np.ndarray
 
     def step_effect(self) -> np.ndarray:
-        """(methods, durations, 3) error caused by the step: errors - errors_free (rad)."""
+        """(methods, durations, 3) error caused by the step: errors - errors_free (rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            The step effect.
+        """
         return self.errors - self.errors_free
 
     def predicted_heading(self) -> np.ndarray:
-        """(durations,) first-order heading error -Delta_E/(T W cos L) of the static method (rad)."""
+        """(durations,) first-order heading error -Delta_E/(T W cos L) of the static method (rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            The prediction.
+        """
         return -self.net_n[:, 0] / (self.durations * earth.OMEGA_IE * np.cos(self.lat))
 
     def predicted_heading_full(self) -> np.ndarray:
-        """(durations,) -atan2(Delta_E/T, W cos L + Delta_N/T): the north axis follows the horizontal
-        apparent Earth rate w_ie^n + Delta/T, valid when Delta/T is not small against W cos L (rad)."""
+        """(durations,) -atan2(Delta_E/T, W cos L + Delta_N/T) (rad).
+
+        The north axis follows the horizontal apparent Earth rate w_ie^n + Delta/T, valid when Delta/T is not small
+        against W cos L.
+
+        Returns
+        -------
+        numpy.ndarray
+            The prediction.
+        """
         return np.array([al.net_rotation_heading_error(d, T, self.lat) for d, T in zip(self.net_n, self.durations)])
 
     def predicted_level_lag(self) -> np.ndarray:
-        """(durations,) |level error| the step gives the static window mean: the mean tilt lags the end
-        tilt by the part of the window before the step's midpoint, (t_start + duration/2)/T |Delta_h| (rad)."""
+        """(durations,) level error the step gives the static window mean (rad).
+
+        The mean tilt lags the end tilt by the part of the window before the step's midpoint,
+        (t_start + duration/2)/T ``|Delta_h|``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The prediction.
+        """
         t_mid = self.step[0] + 0.5 * self.step[1]
         return (t_mid / self.durations) * float(np.hypot(*self.step_n[:2]))
 
     def formula_deviation(self) -> dict:
-        """How well the formulas explain the step, as relative numbers (one run):
+        """How well the formulas explain the step, as relative numbers (one run).
 
-        ``heading``: largest |static heading error / :meth:`predicted_heading_full` - 1| over the windows;
-        ``level``: largest |static level step effect / :meth:`predicted_level_lag` - 1|;
-        ``instantaneous``: the lasting level offset of the 1-s alignments (mean after the settling + 1 s
-        minus mean before the step) over |Delta_h|.
+        Returns
+        -------
+        dict of str to float
+            ``heading``: largest ``|static heading error / predicted_heading_full - 1|`` over the windows;
+            ``level``: largest ``|static level step effect / predicted_level_lag - 1|``;
+            ``instantaneous``: the lasting level offset of the 1-s alignments (mean after the settling + 1 s minus
+            mean before the step) over ``|Delta_h|``.
         """
         eff = self.step_effect()
         before = self.inst_err[self.t_inst < self.step[0], :2].mean(axis=0)
@@ -209,15 +331,27 @@ class StepStudy:
                 "instantaneous": float(np.hypot(*(after - before)) / np.hypot(*self.step_n[:2]))}
 
     def recovery(self) -> dict:
-        """At the longest window, the step effect of each method against the static one (one run):
-        ``level`` |sway-compensated| / |static| level effect, ``heading_kept`` sway-compensated / static
-        heading effect, ``inertial`` |inertial-frame / static| heading effect (methods in METHODS order)."""
+        """At the longest window, the step effect of each method against the static one (one run).
+
+        Returns
+        -------
+        dict of str to float
+            ``level``: ``|sway-compensated| / |static|`` level effect; ``heading_kept``: sway-compensated / static
+            heading effect; ``inertial``: ``|inertial-frame / static|`` heading effect.
+        """
         eff = self.step_effect()
         return {"level": float(np.hypot(*eff[1, -1, :2]) / np.hypot(*eff[0, -1, :2])),
                 "heading_kept": float(eff[1, -1, 2] / eff[0, -1, 2]),
                 "inertial": float(abs(eff[2, -1, 2] / eff[0, -1, 2]))}
 
     def summary(self) -> str:
+        """Each method's step effect (level and heading) at the longest window.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         eff = from_si(self.step_effect(), "arcsec")
         parts = [f"{m}: step effect at T = {self.durations[-1]:.0f} s level "
                  f"{np.hypot(*eff[i, -1, :2]):.1f} arcsec, heading {eff[i, -1, 2]:.0f} arcsec"
@@ -228,11 +362,37 @@ class StepStudy:
 def settling_step_study(step=(60.0, 2.0, 2e-3, 1e-3), durations=(90.0, 120.0, 200.0, 300.0), *,
                         lat: float = 34.0 * DEG, fs: float = 20.0, euler0=(0.01, -0.02, 0.7),
                         rng=2) -> StepStudy:
-    """A rocking parked vehicle (:func:`fogbook.sim.vehicle_sway`) with one settling step ``step`` =
-    (t_start_s, duration_s, dpitch_rad, droll_rad), aligned over each window [0, T] by the static,
-    sway-compensated and inertial-frame methods, against the same record without the step (noise-free
-    IMU). The step is a net rotation Delta: by Book §3.1.1 it acts as a gyro bias Delta/T, so the
-    gyro-Earth-rate methods err in heading by about -Delta_E/(T W cos L)."""
+    """A rocking parked vehicle with one settling step, aligned over each window against the same record without it.
+
+    The vehicle is :func:`fogbook.sim.vehicle_sway`, the IMU noise-free; the methods are the static,
+    sway-compensated and inertial-frame ones. The step is a net rotation Delta: by Book §3.1.1 it acts as a gyro
+    bias Delta/T, so the gyro-Earth-rate methods err in heading by about -Delta_E/(T W cos L).
+
+    Parameters
+    ----------
+    step : tuple
+        (t_start_s, duration_s, dpitch_rad, droll_rad).
+    durations : sequence of float
+        Alignment windows T (s), all starting at 0.
+    lat : float
+        Latitude (rad).
+    fs : float
+        IMU rate (Hz).
+    euler0 : (3,) array_like
+        Initial [pitch, roll, yaw] (rad).
+    rng : numpy.random.Generator or int
+        Source of the draws.
+
+    Returns
+    -------
+    StepStudy
+        The errors with and without the step.
+
+    Raises
+    ------
+    ValueError
+        If a window ends before the step does.
+    """
     durations = as_array(durations, "durations", ndim=1, min_len=1)
     step = tuple(float(x) for x in as_array(step, "step", ndim=1, shape=(4,)))
     if np.any(durations <= step[0] + step[1]):
@@ -254,8 +414,23 @@ def settling_step_study(step=(60.0, 2.0, 2e-3, 1e-3), durations=(90.0, 120.0, 20
 def instantaneous_errors(truth, window: float = 1.0, lat: float = 34.0 * DEG) -> tuple[np.ndarray, np.ndarray]:
     """The 'instantaneous' analytic alignment on consecutive windows of ``window`` s (Book §3.1.2).
 
-    Returns times (window ends, s) and (k, 3) attitude errors (rad) against the truth at each end:
-    shows the character of the sway error (large, at the rocking frequencies, zero mean).
+    Shows the character of the sway error (large, at the rocking frequencies, zero mean).
+
+    Parameters
+    ----------
+    truth : fogbook.sim.MotionTruth
+        The (noise-free) motion.
+    window : float
+        Window length (s).
+    lat : float
+        Latitude (rad).
+
+    Returns
+    -------
+    t : numpy.ndarray
+        Window ends (s).
+    errors : (k, 3) numpy.ndarray
+        Attitude errors (rad) against the truth at each end.
     """
     window = check_positive(window, "window")
     k = int(round(window / truth.dt))
@@ -269,7 +444,28 @@ def instantaneous_errors(truth, window: float = 1.0, lat: float = 34.0 * DEG) ->
 
 def ship_motion(duration: float, fs: float, amplitude_deg=(6.0, 4.0, 3.0), *, lat: float = 34.0 * DEG,
                 euler0=(0.01, -0.02, 0.7), periods=(8.0, 10.0, 12.0), phase=(0.3, 1.0, 2.0)):
-    """Noise-free swaying base of ``amplitude_deg`` (deg per axis) at 8–12 s periods (Book §5.2.3)."""
+    """Noise-free swaying base of ``amplitude_deg`` (deg per axis) at 8–12 s periods (Book §5.2.3).
+
+    Parameters
+    ----------
+    duration : float
+        Length (s).
+    fs : float
+        IMU rate (Hz).
+    amplitude_deg : (3,) array_like
+        Pitch, roll, yaw sway amplitudes (deg).
+    lat : float
+        Latitude (rad).
+    euler0 : (3,) array_like
+        Mean attitude (rad).
+    periods, phase : (3,) array_like
+        Sway periods (s) and phases (rad).
+
+    Returns
+    -------
+    fogbook.sim.MotionTruth
+        The exact motion.
+    """
     return ship_sway(duration, fs, lat, euler0=euler0, amplitude=to_si(np.asarray(amplitude_deg, float), "deg"),
                      period=periods, phase=phase)
 
@@ -278,7 +474,16 @@ def ship_motion(duration: float, fs: float, amplitude_deg=(6.0, 4.0, 3.0), *, la
 class SamplingStudy:
     """Inertial-frame alignment error on a noise-free swaying base against IMU rate and coning order.
 
-    errors : (len(fs), len(n_samples)) max |phi| (rad) at the end of ``duration``."""
+    Attributes
+    ----------
+    fs : numpy.ndarray
+        IMU rates (Hz).
+    n_samples : tuple of int
+        Coning orders.
+    errors : (len(fs), len(n_samples)) max ``|phi|`` (rad) at the end of ``duration``.
+    duration : float
+        Window (s).
+    """
 
     fs: np.ndarray
     n_samples: tuple
@@ -286,11 +491,24 @@ class SamplingStudy:
     duration: float
 
     def orders(self) -> np.ndarray:
-        """Fitted log-log slope of error against sampling interval, per n_samples."""
+        """Fitted log-log slope of error against sampling interval, per n_samples.
+
+        Returns
+        -------
+        numpy.ndarray
+            One slope per coning order.
+        """
         x = np.log(1.0 / self.fs)
         return np.array([np.polyfit(x, np.log(self.errors[:, j]), 1)[0] for j in range(len(self.n_samples))])
 
     def summary(self) -> str:
+        """The error slopes against dt per coning order.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"inertial-frame alignment over {self.duration:.0f} s: error slopes against dt "
                 + ", ".join(f"{n}-sample {o:.2f}" for n, o in zip(self.n_samples, self.orders())))
 
@@ -303,7 +521,30 @@ def sampling_study(fs=(25.0, 50.0, 100.0, 200.0), n_samples=(1, 2, 3), *, durati
     Each algorithm's attitude is compared with the truth at the epoch it refers to, the end of its last
     complete ``n``-sample update (a record that is not a multiple of ``n`` samples leaves a remainder).
     ``periods`` (s) and ``phase`` (rad) of the pitch, roll and yaw sway go to :func:`ship_motion`: equal
-    pitch and roll periods a quarter period apart (``phase=(0, pi/2, 0)``) make a coning sway."""
+    pitch and roll periods a quarter period apart (``phase=(0, pi/2, 0)``) make a coning sway.
+
+    Parameters
+    ----------
+    fs : sequence of float
+        IMU rates (Hz).
+    n_samples : sequence of int
+        Coning orders.
+    duration : float
+        Window (s).
+    amplitude_deg : (3,) array_like
+        Sway amplitudes (deg).
+    lat : float
+        Latitude (rad).
+    coning : {"optimal", "taylor"}
+        Coning-coefficient family.
+    periods, phase : (3,) array_like
+        Sway periods (s) and phases (rad).
+
+    Returns
+    -------
+    SamplingStudy
+        The errors.
+    """
     fs = as_array(fs, "fs", ndim=1, min_len=2)
     errs = np.empty((fs.size, len(n_samples)))
     for i, f in enumerate(fs):
@@ -320,7 +561,13 @@ def sampling_study(fs=(25.0, 50.0, 100.0, 200.0), n_samples=(1, 2, 3), *, durati
 class FineStudy:
     """One self-alignment on a simulated base with known biases (Book §3.2, §5.3).
 
-    result : SelfAlignResult; t : filter times; err : (J+1, 3) true phi after each update (rad);
+    Attributes
+    ----------
+    result : fogbook.alignment.SelfAlignResult
+        The alignment.
+    t : numpy.ndarray
+        Filter times (s).
+    err : (J+1, 3) true phi after each update (rad).
     limit : (3,) predicted observability limit [phi_E, phi_N, phi_U] (rad) from the biases.
     """
 
@@ -330,6 +577,13 @@ class FineStudy:
     limit: np.ndarray
 
     def summary(self) -> str:
+        """The final phi against the predicted limit (arcsec).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         e, l = from_si(self.err[-1], "arcsec"), from_si(self.limit, "arcsec")
         return (f"final phi = {np.round(e, 1)} arcsec; predicted limit = {np.round(l, 1)} arcsec")
 
@@ -361,7 +615,40 @@ def fine_alignment_run(gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bias_ug=(100.0
                        duration: float = 600.0, coarse_time: float = 60.0, fs: float = 50.0, lat: float = 34.0 * DEG,
                        sway: str = "vehicle", arw_deg_sqrt_h: float = 0.0, vrw_ug_sqrt_hz: float = 0.0,
                        vel_noise: float = 1e-3, rng=1, **fine_options) -> FineStudy:
-    """Self-alignment (inertial-frame coarse + Kalman fine) of a biased IMU on a swaying base."""
+    """Self-alignment (inertial-frame coarse + Kalman fine) of a biased IMU on a swaying base.
+
+    Parameters
+    ----------
+    gyro_bias_deg_h : (3,) array_like
+        Gyro biases (deg/h).
+    accel_bias_ug : (3,) array_like
+        Accelerometer biases (ug).
+    duration : float
+        Length of the alignment (s).
+    coarse_time : float
+        Length of the coarse stage (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    sway : {"vehicle", "ship"}
+        The swaying base.
+    arw_deg_sqrt_h : float
+        Gyro ARW (deg/sqrt(h)).
+    vrw_ug_sqrt_hz : float
+        Accelerometer VRW (ug/sqrt(Hz)).
+    vel_noise : float
+        Zero-velocity measurement noise (m/s).
+    **fine_options
+        Passed to :func:`fogbook.alignment.fine_align`.
+    rng : numpy.random.Generator or int
+        Source of the draws.
+
+    Returns
+    -------
+    FineStudy
+        The alignment and its true errors.
+    """
     gb = as_array(gyro_bias_deg_h, "gyro_bias_deg_h", ndim=1, shape=(3,))
     ab = as_array(accel_bias_ug, "accel_bias_ug", ndim=1, shape=(3,))
     tr = _fine_motion(sway, duration, fs, lat, rng)
@@ -380,11 +667,20 @@ def fine_alignment_run(gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bias_ug=(100.0
 class FineEnsemble:
     """Self-alignments of one biased, noisy IMU on one base, one per seed (Book §3.2, §5.3).
 
-    seeds : the seeds of the IMU noise; err : (runs, 3) true phi [phi_E, phi_N, phi_U] at the end (rad);
-    limit : (3,) the bias limit [phi_E, phi_N, phi_U] of :func:`fogbook.alignment.coarse_align_errors`
-    at the final attitude (rad); sigma : (3,) the filter's final 1-sigma (rad, mean over runs);
-    fine_time : length of the Kalman stage (s); arw_heading : the heading 1-sigma the gyro ARW alone
-    gives a static alignment of that length, N / (W cos L sqrt(fine_time)) (rad); lat (rad).
+    Attributes
+    ----------
+    seeds : tuple of int
+        The seeds of the IMU noise.
+    err : (runs, 3) true phi [phi_E, phi_N, phi_U] at the end (rad).
+    limit : (3,) the bias limit of :func:`fogbook.alignment.coarse_align_errors` at the final attitude (rad).
+    sigma : (3,) the filter's final 1-sigma (rad, mean over runs).
+    fine_time : float
+        Length of the Kalman stage (s).
+    arw_heading : float
+        The heading 1-sigma the gyro ARW alone gives a static alignment of that length, N / (W cos L
+        sqrt(fine_time)) (rad).
+    lat : float
+        Latitude (rad).
     """
 
     seeds: tuple
@@ -396,10 +692,23 @@ class FineEnsemble:
     lat: float
 
     def excess(self) -> np.ndarray:
-        """(runs, 3) |phi| - |limit| per axis (rad): negative where a run ends better than the static limit."""
+        """(runs, 3) ``|phi| - |limit|`` per axis (rad): negative where a run ends better than the static limit.
+
+        Returns
+        -------
+        numpy.ndarray
+            The excess.
+        """
         return np.abs(self.err) - np.abs(self.limit)
 
     def summary(self) -> str:
+        """Mean phi, the heading range and the bias limit (arcsec).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         e, l = from_si(self.err, "arcsec"), from_si(self.limit, "arcsec")
         return (f"{len(self.seeds)} runs: mean phi = {np.round(e.mean(0), 1)} arcsec, heading "
                 f"{e[:, 2].min():.0f} ... {e[:, 2].max():.0f}; bias limit = {np.round(l, 1)} arcsec")
@@ -413,6 +722,43 @@ def fine_alignment_ensemble(seeds, gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bi
 
     The base is simulated once (``sway="ship"``: deterministic; ``"vehicle"``: drawn from the first
     seed) and each seed draws the IMU noise; the filter options are those of :func:`fine_alignment_run`.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        Two or more seeds.
+    gyro_bias_deg_h : (3,) array_like
+        Gyro biases (deg/h).
+    accel_bias_ug : (3,) array_like
+        Accelerometer biases (ug).
+    duration : float
+        Length of the alignment (s).
+    coarse_time : float
+        Length of the coarse stage (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    sway : {"vehicle", "ship"}
+        The swaying base.
+    arw_deg_sqrt_h : float
+        Gyro ARW (deg/sqrt(h)).
+    vrw_ug_sqrt_hz : float
+        Accelerometer VRW (ug/sqrt(Hz)).
+    vel_noise : float
+        Zero-velocity measurement noise (m/s).
+    **fine_options
+        Passed to :func:`fogbook.alignment.fine_align`.
+
+    Returns
+    -------
+    FineEnsemble
+        The final errors.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two seeds.
     """
     seeds = tuple(int(check_int(s, "seed", minimum=0)) for s in seeds)
     if len(seeds) < 2:
@@ -439,11 +785,27 @@ def fine_alignment_ensemble(seeds, gyro_bias_deg_h=(0.02, -0.01, 0.01), accel_bi
 class GyroModelStudy:
     """Random constant against first-order Markov gyro error in fine alignment (Book §3.3).
 
-    heading_error : dict (truth, model) -> (runs,) phi_U at the end of alignment (rad); nees : dict
-    (truth, model) -> (runs,) phi_U^2 / sigma_U^2 at the end (consistency: about 1 for a matched model);
-    nav_drift : dict (truth, model) -> (runs,) horizontal position drift (m) after ``nav_time`` s of
-    free-inertial navigation with the filter's bias estimates removed (Book §3.4 in free inertial);
-    seeds : the seed of each run when they were given (``seeds=``), else None.
+    Keys of the dicts are (truth, model) pairs.
+
+    Attributes
+    ----------
+    truths, models : tuple of str
+        The gyro-error truths simulated and the filter models.
+    heading_error : dict
+        (truth, model) -> (runs,) phi_U at the end of alignment (rad).
+    nees : dict
+        (truth, model) -> (runs,) phi_U^2 / sigma_U^2 at the end (consistency: about 1 for a matched model).
+    nav_drift : dict
+        (truth, model) -> (runs,) horizontal position drift (m) after ``nav_time`` s of free-inertial navigation
+        with the filter's bias estimates removed (Book §3.4 in free inertial).
+    tc_s : float
+        Markov correlation time (s).
+    duration : float
+        Alignment time (s).
+    nav_time : float
+        Free-inertial time (s).
+    seeds : tuple of int or None
+        The seed of each run when they were given (``seeds=``), else None.
     """
 
     truths: tuple
@@ -457,6 +819,13 @@ class GyroModelStudy:
     seeds: tuple | None = None
 
     def table(self) -> str:
+        """One row per (truth, model): RMS phi_U, mean NEES, RMS drift.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"{'truth':>9} {'model':>9} {'RMS phi_U (arcsec)':>19} {'mean NEES':>10} "
                  f"{'RMS drift (m)':>14}"]
         for tr in self.truths:
@@ -467,6 +836,13 @@ class GyroModelStudy:
         return "\n".join(lines)
 
     def summary(self) -> str:
+        """The same as :meth:`table`.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return self.table()
 
 
@@ -480,7 +856,35 @@ def gyro_model_study(n_runs: int = 4, *, duration: float = 600.0, nav_time: floa
 
     ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
     motion, biases and noise from ``seeds[k]`` alone (as the one-run study with ``rng=seeds[k]``);
-    ``n_runs`` and ``rng`` are then not used."""
+    ``n_runs`` and ``rng`` are then not used.
+
+    Parameters
+    ----------
+    n_runs : int
+        Runs, without ``seeds``.
+    duration : float
+        Alignment time (s).
+    nav_time : float
+        Free-inertial time (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    sigma_deg_h : float
+        1-sigma of the gyro error (deg/h).
+    tc_s : float
+        Markov correlation time (s).
+    rng : numpy.random.Generator or int
+        Source of the draws.
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws from ``seeds[k]`` alone, as the
+        one-run study with ``rng=seeds[k]``; ``n_runs`` and ``rng`` are then not used.
+
+    Returns
+    -------
+    GyroModelStudy
+        Heading errors, NEES and drifts per (truth, model).
+    """
     gens, seeds = _run_generators(rng, n_runs, seeds)
     truths, models = ("constant", "markov"), ("constant", "markov")
     herr = {(t, m): [] for t in truths for m in models}
@@ -517,9 +921,18 @@ def gyro_model_study(n_runs: int = 4, *, duration: float = 600.0, nav_time: floa
 class RealAlignment:
     """Every method on the first ``window`` s of a real record (Book §5.4.3).
 
-    results : dict name -> AlignResult / SelfAlignResult; euler : dict name -> (3,) final [pitch, roll, yaw]
-    (rad); spread : (3,) max - min over the inertial-family methods (rad); windows : dict
-    (start, stop) -> yaw (rad) of each method on sub-windows.
+    Attributes
+    ----------
+    window : float
+        The window (s).
+    results : dict
+        Name -> AlignResult / SelfAlignResult.
+    euler : dict
+        Name -> (3,) final [pitch, roll, yaw] (rad).
+    spread_inertial : (3,) max - min over the inertial-family methods (rad).
+    spread_all : (3,) max - min over all methods (rad).
+    windows : dict
+        (start, stop) -> yaw (rad) of each method on sub-windows.
     """
 
     window: float
@@ -530,6 +943,13 @@ class RealAlignment:
     windows: dict
 
     def table(self) -> str:
+        """One row per method: pitch, roll, yaw (deg).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"{'method':>22} {'pitch (deg)':>12} {'roll (deg)':>11} {'yaw (deg)':>10}"]
         for k, e in self.euler.items():
             p, r, y = from_si(e, "deg")
@@ -537,6 +957,13 @@ class RealAlignment:
         return "\n".join(lines)
 
     def summary(self) -> str:
+        """The same as :meth:`table`.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return self.table()
 
 
@@ -549,7 +976,24 @@ def real_record_alignment(record, window: float = 300.0, *, sub_windows=((0.0, 1
     on the first ``window`` s of ``record`` (an :class:`fogbook.data.ImuRecord`), and the yaw of each
     method on ``sub_windows`` (stability under window choice). The Kalman stage uses an RLG-like
     noise model (ARW 0.005 deg/sqrt(h), VRW 50 ug/sqrt(Hz), gyro bias 0.05 deg/h, accel bias 300 ug)
-    and zero-velocity noise ``vel_noise`` m/s for the disturbances."""
+    and zero-velocity noise ``vel_noise`` m/s for the disturbances.
+
+    Parameters
+    ----------
+    record : fogbook.data.ImuRecord
+        The record.
+    window : float
+        Seconds aligned over.
+    sub_windows : sequence of (float, float)
+        (start, stop) sub-windows (s).
+    vel_noise : float
+        Zero-velocity noise (m/s).
+
+    Returns
+    -------
+    RealAlignment
+        Each method's attitude and the spreads.
+    """
     window = check_positive(window, "window")
     n = int(round(window / record.dt))
     th, dv, dt, lat = record.dtheta[:n], record.dv[:n], record.dt, record.lat
@@ -576,21 +1020,70 @@ def real_record_alignment(record, window: float = 300.0, *, sub_windows=((0.0, 1
 
 def free_inertial(record, alignment: al.SelfAlignResult, *, compensate_bias: bool = True,
                   vertical: str = "fixed") -> NavResult:
-    """Navigate the whole rest of ``record`` from the aligned attitude (Book §5.5 hand-over)."""
+    """Navigate the whole rest of ``record`` from the aligned attitude (Book §5.5 hand-over).
+
+    Parameters
+    ----------
+    record : fogbook.data.ImuRecord
+        The record.
+    alignment : fogbook.alignment.SelfAlignResult
+        The alignment on its start.
+    compensate_bias : bool
+        Subtract the fine alignment's bias estimates.
+    vertical : {"fixed", "free"}
+        Vertical channel.
+
+    Returns
+    -------
+    fogbook.strapdown.NavResult
+        The navigation.
+    """
     return al.navigate_after_alignment(alignment, record.dtheta, record.dv, record.dt,
                                        np.array([record.lat, record.lon, record.h]), compensate_bias=compensate_bias,
                                        vertical=vertical)
 
 
 def position_drift_m(nav: NavResult) -> np.ndarray:
-    """(m+1, 3) east, north, up displacement (m) of a navigation from its first node."""
+    """(m+1, 3) east, north, up displacement (m) of a navigation from its first node.
+
+    Parameters
+    ----------
+    nav : fogbook.strapdown.NavResult
+        The navigation.
+
+    Returns
+    -------
+    numpy.ndarray
+        The displacement (m).
+    """
     return position_error_m(nav.pos, np.broadcast_to(nav.pos[0], nav.pos.shape))
 
 
 def velocity_disturbances(nav: NavResult, *, smooth_s: float = 10.0, threshold: float = 0.008) -> np.ndarray:
-    """Start times (s, rounded down to 10 s) of episodes where the horizontal velocity departs from its
-    ``smooth_s`` moving average by more than ``threshold`` m/s: knocks and movements of a parked vehicle
-    seen in free-inertial navigation (a drive-off shows as a departure that does not come back)."""
+    """Start times of episodes where the horizontal velocity departs from its moving average.
+
+    Knocks and movements of a parked vehicle seen in free-inertial navigation (a drive-off shows as a departure
+    that does not come back).
+
+    Parameters
+    ----------
+    nav : fogbook.strapdown.NavResult
+        The navigation.
+    smooth_s : float
+        Moving-average length (s).
+    threshold : float
+        Departure that counts (m/s).
+
+    Returns
+    -------
+    numpy.ndarray
+        Start times (s, rounded down to 10 s).
+
+    Raises
+    ------
+    ValueError
+        If the navigation is shorter than twice ``smooth_s``.
+    """
     smooth_s = check_positive(smooth_s, "smooth_s")
     threshold = check_positive(threshold, "threshold")
     dt = float(nav.t[1] - nav.t[0])
@@ -635,6 +1128,30 @@ def six_dof_ship(duration: float, fs: float, *, lat: float = 34.0 * DEG, euler0=
     at the rotation centre. ``rng`` (a seed) draws other periods (6–14 s) and phases for the angular and
     the linear motion, amplitudes unchanged: a different sea for comparisons across motions. ``overrides``
     replace entries of :data:`SHIP_6DOF` (e.g. ``linear_amplitude=(0.05, 0, 0)``).
+
+    Parameters
+    ----------
+    duration : float
+        Length (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    euler0 : (3,) array_like
+        Mean attitude (rad).
+    linear : float
+        Scale of the ship's linear motion (0: angular sway only).
+    lever : bool
+        Put the IMU off the rotation centre (False: at it).
+    rng : int, optional
+        Seed of another sea.
+    **overrides
+        Entries of :data:`SHIP_6DOF` to replace.
+
+    Returns
+    -------
+    fogbook.sim.MotionTruth
+        The exact motion.
     """
     spec = dict(SHIP_6DOF, **overrides)
     if rng is not None:
@@ -660,8 +1177,15 @@ def _coarse(name_opts: dict, dtheta, dv, dt, lat, lever_arm, T):
 class CoarseMotionStudy:
     """Coarse-alignment errors on noise-free 6-DOF moored-ship motions (Book §5.4.1).
 
-    durations (s); variants : names (keys of :data:`COARSE_VARIANTS`); errors : (runs, variants, durations, 3)
-    attitude errors phi (rad); seeds : the sea of each run (:func:`six_dof_ship` ``rng``; None: the fixed motion).
+    Attributes
+    ----------
+    durations : numpy.ndarray
+        Windows (s).
+    variants : tuple of str
+        Keys of :data:`COARSE_VARIANTS`.
+    errors : (runs, variants, durations, 3) attitude errors phi (rad).
+    seeds : tuple
+        The sea of each run (:func:`six_dof_ship` ``rng``; None: the fixed motion).
     """
 
     durations: np.ndarray
@@ -670,23 +1194,67 @@ class CoarseMotionStudy:
     seeds: tuple
 
     def rms_heading(self) -> np.ndarray:
-        """(variants, durations) RMS |phi_U| over the runs (rad)."""
+        """(variants, durations) RMS ``|phi_U|`` over the runs (rad).
+
+        Returns
+        -------
+        numpy.ndarray
+            The RMS.
+        """
         return np.sqrt(np.mean(self.errors[..., 2] ** 2, axis=0))
 
     def table(self) -> str:
+        """RMS heading error (arcsec) per variant and window.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         r = from_si(self.rms_heading(), "arcsec")
         head = f"{'coarse vectors':>42} " + " ".join(f"{f'{T:.0f} s':>10}" for T in self.durations)
         return "\n".join([head] + [f"{v:>42} " + " ".join(f"{x:10.1f}" for x in r[i])
                                    for i, v in enumerate(self.variants)])
 
     def summary(self) -> str:
+        """A heading line and :meth:`table`.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return "RMS heading error (arcsec)\n" + self.table()
 
 
 def coarse_motion_study(seeds, durations=(60.0, 120.0, 300.0), *, fs: float = 25.0, lat: float = 34.0 * DEG,
                         variants=tuple(COARSE_VARIANTS), linear: float = 1.0, lever: bool = True) -> CoarseMotionStudy:
-    """Each coarse variant of :data:`COARSE_VARIANTS` on the first T s of noise-free :func:`six_dof_ship`
-    records, one sea per seed (random periods and phases), error against the exact truth at T."""
+    """Each coarse variant on the first T s of noise-free :func:`six_dof_ship` records, one sea per seed.
+
+    Random periods and phases per seed; error against the exact truth at T.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One sea per seed.
+    durations : sequence of float
+        Windows (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    variants : sequence of str
+        Keys of :data:`COARSE_VARIANTS`.
+    linear : float
+        Scale of the ship's linear motion (0: angular sway only).
+    lever : bool
+        Put the IMU off the rotation centre (False: at it).
+
+    Returns
+    -------
+    CoarseMotionStudy
+        The errors.
+    """
     seeds = check_seeds(seeds)
     durations = as_array(durations, "durations", ndim=1, min_len=1)
     errs = np.empty((len(seeds), len(variants), durations.size, 3))
@@ -772,9 +1340,21 @@ def _align_batch(datas, dt, lat, method: str, *, coarse_time: float, duration: f
 class MovingBaseEnsemble:
     """Self-alignments of a biased, noisy FOG IMU on the 6-DOF moored ship, one per seed (Book §5.3, §5.4.1).
 
-    seeds; method : "present" or "robust"; linear : scale of the linear motion (0: angular sway only);
-    err : (runs, 3) true phi at the end (rad); sigma : (runs, 3) the filter's own 1-sigma (rad);
-    coarse_err : (runs, 3) phi of the coarse stage (rad); results : the SelfAlignResults; duration (s).
+    Attributes
+    ----------
+    seeds : tuple of int
+        The seeds.
+    method : str
+        "present" or "robust".
+    linear : float
+        Scale of the linear motion (0: angular sway only).
+    err : (runs, 3) true phi at the end (rad).
+    sigma : (runs, 3) the filter's own 1-sigma (rad).
+    coarse_err : (runs, 3) phi of the coarse stage (rad).
+    results : tuple of fogbook.alignment.SelfAlignResult
+        The alignments.
+    duration : float
+        Alignment time (s).
     """
 
     seeds: tuple
@@ -787,15 +1367,39 @@ class MovingBaseEnsemble:
     duration: float
 
     def nees(self, axis: int = 2) -> np.ndarray:
-        """(runs,) (phi / sigma)^2 of one axis (default heading)."""
+        """(runs,) (phi / sigma)^2 of one axis.
+
+        Parameters
+        ----------
+        axis : int
+            0, 1, 2 for E, N, U (default heading).
+
+        Returns
+        -------
+        numpy.ndarray
+            The NEES.
+        """
         return (self.err[:, axis] / self.sigma[:, axis]) ** 2
 
     def attitude_nees(self) -> np.ndarray:
-        """(runs,) phi' P_phi^-1 phi / 3 with the filter's full 3x3 attitude covariance (mean 1 when consistent)."""
+        """(runs,) phi' P_phi^-1 phi / 3 with the filter's full 3x3 attitude covariance (mean 1 when consistent).
+
+        Returns
+        -------
+        numpy.ndarray
+            The NEES.
+        """
         P = np.stack([r.fine.P[:3, :3] for r in self.results])
         return np.einsum("ri,ri->r", self.err, np.linalg.solve(P, self.err[..., None])[..., 0]) / 3.0
 
     def summary(self) -> str:
+        """RMS phi_U, mean sigma_U and mean NEES.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         e = from_si(self.err[:, 2], "arcsec")
         return (f"{self.method}, linear x{self.linear:g}: RMS phi_U {np.sqrt(np.mean(e**2)):.0f} arcsec, mean sigma_U "
                 f"{from_si(self.sigma[:, 2].mean(), 'arcsec'):.0f} arcsec, mean NEES {self.nees().mean():.2f}")
@@ -812,7 +1416,38 @@ def moving_base_ensemble(seeds, *, method: str = "robust", linear: float = 1.0, 
     60 s) and the 12-state filter with white velocity noise (``vel_noise`` default 0.01 m/s, fine_align's);
     ``"robust"``: position vectors with offset and 10-s low-pass over ``coarse_time`` (default 120 s), the
     disturbance estimated from the coarse window, ``lever_arm`` "estimate" (filter states), "given" or None,
-    ``vel_noise`` default 1e-3 m/s. Both filters get the simulated sensor model."""
+    ``vel_noise`` default 1e-3 m/s. Both filters get the simulated sensor model.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One run per seed.
+    method : {"present", "robust"}
+        See above.
+    linear : float
+        Scale of the ship's linear motion (0: angular sway only).
+    lever : bool
+        Put the IMU off the rotation centre (False: at it).
+    duration : float
+        Alignment time (s).
+    coarse_time : float, optional
+        Coarse stage (s); default by method.
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    imu : dict, optional
+        Sensor 1-sigmas instead of :data:`MOVING_IMU`.
+    lever_arm : {"estimate", "given"} or None
+        Lever-arm handling of the robust method.
+    vel_noise : float, optional
+        Zero-velocity noise (m/s); default by method.
+
+    Returns
+    -------
+    MovingBaseEnsemble
+        The alignments and their errors.
+    """
     seeds = check_seeds(seeds)
     spec = dict(MOVING_IMU, **(imu or {}))
     if coarse_time is None:
@@ -836,11 +1471,36 @@ def _position_sigma_m(P: np.ndarray, lat: float, h: float) -> np.ndarray:
 
 def predicted_navigation_covariance(result: al.SelfAlignResult, spec: dict, duration: float, step: float,
                                     lat: float, h: float = 0.0, *, cross_terms: bool = True):
-    """The phi-angle model's covariance of free navigation after a self-alignment (Book §5.5 hand-over):
-    P0 = the alignment's covariance (:meth:`fogbook.alignment.SelfAlignResult.nav_covariance`, position
-    known), or only its diagonal (``cross_terms=False``), propagated at rest with the alignment's attitude
-    (:func:`fogbook.ins_errors.error_dynamics`, vertical channel held) and the IMU's white noise.
-    Returns (t, P) with t (k+1,) = 0, step, ... and P (k+1, 15, 15)."""
+    """The phi-angle model's covariance of free navigation after a self-alignment (Book §5.5 hand-over).
+
+    P0 = the alignment's covariance (:meth:`fogbook.alignment.SelfAlignResult.nav_covariance`, position known), or
+    only its diagonal, propagated at rest with the alignment's attitude (:func:`fogbook.ins_errors.error_dynamics`,
+    vertical channel held) and the IMU's white noise.
+
+    Parameters
+    ----------
+    result : fogbook.alignment.SelfAlignResult
+        The alignment.
+    spec : dict
+        The IMU's noise (as :data:`MOVING_IMU`).
+    duration : float
+        Time span (s).
+    step : float
+        Propagation step (s).
+    lat : float
+        Latitude (rad).
+    h : float
+        Height (m).
+    cross_terms : bool
+        Keep the covariance's cross terms (False: its diagonal only).
+
+    Returns
+    -------
+    t : (k+1,) numpy.ndarray
+        0, step, ... (s).
+    P : (k+1, 15, 15) numpy.ndarray
+        The covariances.
+    """
     P0 = result.nav_covariance()
     if not cross_terms:
         P0 = np.diag(np.diag(P0))
@@ -859,13 +1519,20 @@ def predicted_navigation_covariance(result: al.SelfAlignResult, spec: dict, dura
 class HandOverStudy:
     """Free and GNSS-aided navigation after a self-alignment on the 6-DOF moored ship (Book §5.5).
 
-    seeds; t : (k,) times since the hand-over (s); pos_err : (runs, k, 2) east/north error of free
-    navigation (m); sigma : (runs, k, 2) the phi-angle model's 1-sigma from the alignment covariance (m);
-    sigma_diag : the same from its diagonal only (cross terms dropped); align_err, align_sigma : (runs, 3)
-    attitude error and 1-sigma at the hand-over (rad); t_fix : (f,) GNSS fix times since the hand-over
-    (s); gnss_pos_err : (runs, f, 2) east/north error of the INS/GNSS solution (m); gnss_att_err,
-    gnss_att_sigma : (runs, f, 3) its attitude error and the filter's 1-sigma (rad) with P0 = the alignment
-    covariance; gnss_att_sigma_default, gnss_att_err_default : the same with the filter's default diagonal P0.
+    Attributes
+    ----------
+    seeds : tuple of int
+        The seeds.
+    t : (k,) times since the hand-over (s).
+    pos_err : (runs, k, 2) east/north error of free navigation (m).
+    sigma : (runs, k, 2) the phi-angle model's 1-sigma from the alignment covariance (m).
+    sigma_diag : (runs, k, 2) the same from its diagonal only (cross terms dropped).
+    align_err, align_sigma : (runs, 3) attitude error and 1-sigma at the hand-over (rad).
+    t_fix : (f,) GNSS fix times since the hand-over (s).
+    gnss_pos_err : (runs, f, 2) east/north error of the INS/GNSS solution (m).
+    gnss_att_err, gnss_att_sigma : (runs, f, 3) its attitude error and the filter's 1-sigma (rad) with P0 = the
+        alignment covariance.
+    gnss_att_err_default, gnss_att_sigma_default : the same with the filter's default diagonal P0.
     """
 
     seeds: tuple
@@ -883,16 +1550,47 @@ class HandOverStudy:
     gnss_att_sigma_default: np.ndarray
 
     def index(self, t: float) -> int:
-        """Index of the sample time nearest ``t`` (s since the hand-over)."""
+        """Index of the sample time nearest ``t`` (s since the hand-over).
+
+        Parameters
+        ----------
+        t : float
+            Time (s).
+
+        Returns
+        -------
+        int
+            The index.
+        """
         return int(np.argmin(np.abs(self.t - t)))
 
     def nees(self, t: float, *, cross_terms: bool = True) -> np.ndarray:
-        """(runs,) horizontal NEES / 2 at time t: (e_E/sigma_E)^2 + (e_N/sigma_N)^2 over 2 (mean 1 if consistent)."""
+        """(runs,) horizontal NEES / 2 at time t: (e_E/sigma_E)^2 + (e_N/sigma_N)^2 over 2 (mean 1 if consistent).
+
+        Parameters
+        ----------
+        t : float
+            Time since the hand-over (s).
+        cross_terms : bool
+            Use the sigma with the cross terms (False: the diagonal-only one).
+
+        Returns
+        -------
+        numpy.ndarray
+            The NEES.
+        """
         i = self.index(t)
         s = self.sigma if cross_terms else self.sigma_diag
         return np.mean((self.pos_err[:, i] / s[:, i]) ** 2, axis=1)
 
     def summary(self) -> str:
+        """RMS horizontal errors at the end against the prediction, free and GNSS-aided.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         i = -1
         rms = np.sqrt(np.mean(np.sum(self.pos_err[:, i] ** 2, axis=1)))
         pred = np.sqrt(np.mean(np.sum(self.sigma[:, i] ** 2, axis=1)))
@@ -914,7 +1612,40 @@ def navigation_after_self_alignment(seeds, *, nav_time: float = 3600.0, align_ti
     ``gnss_sigma_m`` m) for ``gnss_time`` s on the first ``gnss_runs`` seeds, with P0 = the alignment
     covariance and with the filter's default diagonal P0 (attitude 1-sigma 21, 21, 206 arcsec). The
     ship stays moored throughout. (The integration filter linearises with the mean specific force
-    between fixes: on the heaving ship keep fixes at about 1 Hz, shorter than the sea's periods.)"""
+    between fixes: on the heaving ship keep fixes at about 1 Hz, shorter than the sea's periods.)
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One run per seed.
+    nav_time : float
+        Free-inertial time (s).
+    align_time : float
+        Alignment time (s).
+    coarse_time : float
+        Coarse stage (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    step : float
+        Comparison step (s).
+    imu : dict, optional
+        Sensor 1-sigmas instead of :data:`MOVING_IMU`.
+    gnss_rate : float
+        Fix rate (Hz).
+    gnss_sigma_m : float
+        Fix noise (m).
+    gnss_time : float
+        INS/GNSS time (s).
+    gnss_runs : int
+        Runs with GNSS.
+
+    Returns
+    -------
+    HandOverStudy
+        Free and aided errors with their predictions.
+    """
     seeds = check_seeds(seeds)
     spec = dict(MOVING_IMU, **(imu or {}))
     truth = six_dof_ship(align_time + nav_time, fs, lat=lat)

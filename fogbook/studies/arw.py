@@ -45,10 +45,30 @@ __all__ = [
 class StaticMonteCarlo:
     """Sample 1 sigma errors of ``n_runs`` static nonlinear strapdown runs (RMS about zero, n_runs dof).
 
-    t : nav node times (s); errors : StaticErrorSigma-shaped sample sigmas (model="monte-carlo");
-    n_runs : number of runs; arw : N (rad/sqrt(s)); latitude (rad); fs : IMU rate (Hz);
-    runs : the per-run errors (:class:`fogbook.strapdown.NavErrors`, leading run axis);
-    seeds : the seed of each run when they were given (``seeds=``), else None.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Nav node times (s).
+    errors : fogbook.arw.StaticErrorSigma
+        Sample sigmas, shaped as the closed form's (model="monte-carlo").
+    n_runs : int
+        Number of runs.
+    arw : float
+        N (rad/sqrt(s)).
+    latitude : float
+        Latitude (rad).
+    fs : float
+        IMU rate (Hz).
+    runs : fogbook.strapdown.NavErrors or None
+        The per-run errors (leading run axis).
+    seeds : tuple of int or None
+        The seed of each run when they were given (``seeds=``), else None.
+
+    Raises
+    ------
+    ValueError
+        From :meth:`normalised_squared_errors` when no per-run errors were kept or the closed form is at other
+        times.
     """
 
     t: np.ndarray
@@ -66,7 +86,23 @@ class StaticMonteCarlo:
         ``tilt``, ``velocity`` and ``position`` pool the two level axes (east^2 + north^2 over
         sigma_E^2 + sigma_N^2), ``heading`` is the up axis; the mean over runs estimates the variance
         ratio (sigma_MC / sigma)^2, and n_runs times it is chi2 with 2 n_runs (heading: n_runs) dof.
-        ``closed_form`` must be evaluated at :attr:`t` (e.g. ``static_error_sigma(mc.arw, mc.t, lat)``).
+
+        Parameters
+        ----------
+        closed_form : fogbook.arw.StaticErrorSigma
+            Evaluated at :attr:`t` (e.g. ``static_error_sigma(mc.arw, mc.t, lat)``).
+        quantity : {"tilt", "heading", "velocity", "position"}
+            The error.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_runs, m+1) normalised squared errors.
+
+        Raises
+        ------
+        ValueError
+            If no per-run errors were kept, or ``closed_form`` is not at the Monte Carlo times.
         """
         check_choice(quantity, "quantity", QUANTITIES)
         if self.runs is None:
@@ -87,7 +123,13 @@ class StaticMonteCarlo:
         return out
 
     def summary(self) -> str:
-        """The sample sigmas at the last node and the run count."""
+        """The sample sigmas at the last node and the run count.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return f"{self.n_runs} runs at {self.fs:g} Hz; " + self.errors.summary()
 
 
@@ -95,23 +137,39 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
                        *, fs: float = 10.0, n_samples: int = 2, euler=(0.0, 0.0, 0.0), seeds=None) -> StaticMonteCarlo:
     """Monte Carlo of a static INS whose gyros have ARW only (Book §2.5.1 "simulation method").
 
-    Parameters
-    ----------
-    arw_deg_sqrt_h : N of each gyro (deg/sqrt(h)), > 0.
-    duration : navigation time (s).
-    latitude : rad.
-    n_runs : number of runs (all navigated in one batch call).
-    fs : IMU rate (Hz); n_samples : IMU samples per navigation cycle.
-    euler : body attitude [pitch, roll, yaw] (rad) of the static IMU.
-    seeds : optional, one seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws its gyro
-        noise from ``seeds[k]`` alone, so its errors can enter an ensemble; ``rng`` is then not used and
-        ``n_runs`` may be omitted (when given it must equal ``len(seeds)``).
-
     The truth is :func:`fogbook.sim.static`; every run draws its own gyro noise through
     :meth:`fogbook.sim.Imu.measure` (accelerometers perfect); all start from the true state and
     are navigated with the vertical channel held (``vertical="fixed"``), as the closed form assumes.
     The returned sigmas are sqrt(mean(e^2)) over runs: the errors have zero mean, so
     n_runs sigma_hat^2 / sigma^2 ~ chi2(n_runs).
+
+    Parameters
+    ----------
+    arw_deg_sqrt_h : float
+        N of each gyro (deg/sqrt(h)), > 0.
+    duration : float
+        Navigation time (s).
+    latitude : float
+        Latitude (rad).
+    n_runs : int, optional
+        Number of runs (all navigated in one batch call).
+    rng : numpy.random.Generator or int, optional
+        Source of the noise without ``seeds``.
+    fs : float
+        IMU rate (Hz).
+    n_samples : int
+        IMU samples per navigation cycle.
+    euler : (3,) array_like
+        Body attitude [pitch, roll, yaw] (rad) of the static IMU.
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws its gyro noise from
+        ``seeds[k]`` alone, so its errors can enter an ensemble; ``rng`` is then not used and ``n_runs`` may be
+        omitted (when given it must equal ``len(seeds)``).
+
+    Returns
+    -------
+    StaticMonteCarlo
+        The sample sigmas and the per-run errors.
     """
     check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h")
     n_runs, gens, seeds = run_generators(rng, n_runs, seeds, what="monte_carlo_static")
@@ -142,9 +200,28 @@ def monte_carlo_static(arw_deg_sqrt_h: float, duration: float, latitude: float, 
 def angle_walks(arw_deg_sqrt_h: float, duration: float, fs: float, n_walks: int, rng=None) -> tuple:
     """``n_walks`` integrated angles (rad) of ARW-only gyro output, sigma N sqrt(t) (Book §2.3.2).
 
-    Returns (t (m+1,), theta (n_walks, m+1)) with theta(0) = 0; the gyro output comes from
-    :meth:`fogbook.sim.Imu.measure` on a static truth at the equator with its Earth-rate
-    increments removed (only the error is integrated).
+    The gyro output comes from :meth:`fogbook.sim.Imu.measure` on a static truth at the equator with its
+    Earth-rate increments removed (only the error is integrated).
+
+    Parameters
+    ----------
+    arw_deg_sqrt_h : float
+        N (deg/sqrt(h)), > 0.
+    duration : float
+        Length of each walk (s).
+    fs : float
+        Sampling rate (Hz).
+    n_walks : int
+        Number of walks.
+    rng : numpy.random.Generator or int, optional
+        Source of the noise.
+
+    Returns
+    -------
+    t : (m+1,) numpy.ndarray
+        Times (s).
+    theta : (n_walks, m+1) numpy.ndarray
+        The walks (rad), theta(0) = 0.
     """
     check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h")
     n_walks = check_int(n_walks, "n_walks", minimum=1)
@@ -176,6 +253,25 @@ def with_fiber_length(design: FogDesign, fiber_length_m: float, attenuation_db_p
     Physics of the shot-noise limit: K_s = 2 pi L D/(lambda c) grows as L, the detector power falls
     by 10^(-alpha dL/10), so N_shot ~ sqrt(P_d)/(P_d L) = 1/(L sqrt(P_d)): doubling L halves N at
     alpha = 0 and gains less (or loses, past L = 20/(alpha ln 10) km) with attenuation alpha.
+
+    Parameters
+    ----------
+    design : fogbook.sim.fog.FogDesign
+        The design.
+    fiber_length_m : float
+        The new fibre length (m).
+    attenuation_db_per_km : float
+        Fibre attenuation alpha (dB/km).
+
+    Returns
+    -------
+    fogbook.sim.fog.FogDesign
+        The new design.
+
+    Raises
+    ------
+    ValueError
+        If a shorter fibre would remove more attenuation than the loss budget holds.
     """
     _check_design(design)
     L = check_positive(fiber_length_m, "fiber_length_m")
@@ -190,8 +286,18 @@ def with_fiber_length(design: FogDesign, fiber_length_m: float, attenuation_db_p
 class FogChain:
     """Fibre coil -> N -> static navigation error (Book §2.3-§2.5).
 
-    design : the FogDesign; arw, arw_shot (rad/sqrt(s)); t (s), latitude (rad);
-    heading (rad), position (m), tilt (rad), velocity (m/s): 1 sigma errors at t.
+    Attributes
+    ----------
+    design : fogbook.sim.fog.FogDesign
+        The design.
+    arw, arw_shot : float
+        Its total and shot-noise ARW (rad/sqrt(s)).
+    t : float
+        Time of the errors (s).
+    latitude : float
+        Latitude (rad).
+    heading, position, tilt, velocity : float
+        1 sigma static errors at t (rad, m, rad, m/s).
     """
 
     design: FogDesign
@@ -205,7 +311,13 @@ class FogChain:
     velocity: float
 
     def summary(self) -> str:
-        """L, D, N and the errors at t."""
+        """L, D, N and the errors at t.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"L = {self.design.fiber_length_m:.0f} m, D = {self.design.coil_diameter_m * 100:.3g} cm: "
                 f"N = {from_si(self.arw, 'deg/sqrt(h)'):.3g} deg/sqrt(h) "
                 f"(shot {from_si(self.arw_shot, 'deg/sqrt(h)'):.3g}); "
@@ -214,7 +326,22 @@ class FogChain:
 
 
 def fog_to_navigation(design: FogDesign, latitude: float, t: float = 3600.0) -> FogChain:
-    """The design's total ARW (:attr:`FogDesign.arw`, all its white terms) and the static-INS errors after ``t``."""
+    """The design's total ARW (:attr:`FogDesign.arw`, all its white terms) and the static-INS errors after ``t``.
+
+    Parameters
+    ----------
+    design : fogbook.sim.fog.FogDesign
+        The design.
+    latitude : float
+        Latitude (rad).
+    t : float
+        Time of the errors (s).
+
+    Returns
+    -------
+    FogChain
+        The chain from coil to errors.
+    """
     _check_design(design)
     t = check_positive(t, "t")
     s = static_error_sigma(design.arw, t, latitude)
@@ -227,8 +354,20 @@ def fog_to_navigation(design: FogDesign, latitude: float, t: float = 3600.0) -> 
 class FogRequirement:
     """What a target error needs: N, and the fibre length that gives it at the same coil and optics.
 
-    target (SI), quantity, t (s): the requirement; arw_required (rad/sqrt(s));
-    fiber_length_m: the coil length whose total ARW equals arw_required; design: that design.
+    Attributes
+    ----------
+    target : float
+        The required 1 sigma error (SI).
+    quantity : str
+        Which error ("heading", "position", "tilt", "velocity").
+    t : float
+        At what time (s).
+    arw_required : float
+        The N that meets it (rad/sqrt(s)).
+    fiber_length_m : float
+        The coil length whose total ARW equals ``arw_required``.
+    design : fogbook.sim.fog.FogDesign
+        That design.
     """
 
     target: float
@@ -239,7 +378,13 @@ class FogRequirement:
     design: FogDesign
 
     def summary(self) -> str:
-        """Required N (deg/sqrt(h)) and fibre length (m)."""
+        """Required N (deg/sqrt(h)) and fibre length (m).
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"{self.quantity} <= {self.target:.3g} (SI) after {self.t / 3600:.3g} h needs N <= "
                 f"{from_si(self.arw_required, 'deg/sqrt(h)'):.3g} deg/sqrt(h): fibre {self.fiber_length_m:.0f} m")
 
@@ -252,7 +397,32 @@ def design_for_target(target: float, quantity: str, latitude: float, design: Fog
     and detector terms scale as 1/L at fixed loss (the design's other terms, such as the 1/f
     excess, more slowly), and fibre attenuation makes very long coils worse again; so the length
     is found by bracketing on a grid of L0 e^(-4..4) up to the length of lowest ARW and Brent's
-    method. A target that no length reaches raises ``ValueError`` naming ``target``.
+    method.
+
+    Parameters
+    ----------
+    target : float
+        The required 1 sigma error (SI).
+    quantity : str
+        Which error ("heading", "position", "tilt", "velocity").
+    latitude : float
+        Latitude (rad).
+    design : fogbook.sim.fog.FogDesign
+        The starting design.
+    t : float
+        Time of the error (s).
+    attenuation_db_per_km : float
+        Fibre attenuation (dB/km).
+
+    Returns
+    -------
+    FogRequirement
+        The required N and fibre length.
+
+    Raises
+    ------
+    ValueError
+        Naming ``target``, when no length searched reaches it or the shortest already meets it.
     """
     check_choice(quantity, "quantity", QUANTITIES)
     _check_design(design)

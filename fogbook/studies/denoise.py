@@ -84,6 +84,18 @@ def filter_coefficients(model: ArNoiseModel) -> tuple[np.ndarray, np.ndarray, fl
 
     For the AR(1) model the filter is ``y_t = a y_{t-1} + K z_t`` with ``a = (1 - K) phi``: DC gain
     ``K / (1 - a)`` and, at low frequency, a delay of ``a / (1 - a)`` samples.
+
+    Parameters
+    ----------
+    model : fogbook.denoise.ArNoiseModel
+        The AR-plus-noise model the filter is built from.
+
+    Returns
+    -------
+    num, den : numpy.ndarray
+        Numerator and denominator in powers of z^-1.
+    dc_gain : float
+        The filter's DC gain.
     """
     A, K, H, dc = _filter_matrices(model)
     num, den = ss2tf(A, K[:, None], (H @ A)[None, :], np.array([[K[0]]]))
@@ -93,10 +105,30 @@ def filter_coefficients(model: ArNoiseModel) -> tuple[np.ndarray, np.ndarray, fl
 def filter_rates(rates, model: ArNoiseModel, *, known_rate=0.0, variant: str = "filtered") -> np.ndarray:
     """Filter gyro rates (..., N, 3) along time, causally, from a zero filter state, per axis.
 
-    ``known_rate`` (3,) is the rate the navigation computer knows (the Earth rate at rest), removed
-    before and added back after filtering for ``variant="filtered"`` and ``"unit_dc_gain"``;
-    ``"earth_rate_in"`` filters the rates as they come; ``"raw"`` returns them unchanged.
     Equals :func:`fogbook.denoise.steady_state_denoise` with ``mean=known_rate[i]`` on each axis.
+
+    Parameters
+    ----------
+    rates : (..., N, 3) array_like
+        Gyro rates (rad/s).
+    model : fogbook.denoise.ArNoiseModel
+        The filter's model.
+    known_rate : (3,) array_like or float
+        The rate the navigation computer knows (the Earth rate at rest), removed before and added back after
+        filtering for ``variant="filtered"`` and ``"unit_dc_gain"``.
+    variant : str
+        One of :data:`VARIANTS`: ``"earth_rate_in"`` filters the rates as they come; ``"raw"`` returns them
+        unchanged.
+
+    Returns
+    -------
+    numpy.ndarray
+        The filtered rates, shaped like ``rates``.
+
+    Raises
+    ------
+    ValueError
+        If ``rates`` is not (..., N, 3).
     """
     check_choice(variant, "variant", VARIANTS)
     rates = np.asarray(rates, float)
@@ -116,9 +148,18 @@ def filter_rates(rates, model: ArNoiseModel, *, known_rate=0.0, variant: str = "
 class FilteredNavigation:
     """Errors of static navigations with raw and filtered gyro outputs.
 
-    errors : variant name -> :class:`fogbook.strapdown.NavErrors` with a leading run axis (n_runs, m+1, 3);
-    seeds : the seed of each run; dc_gain : the filter's DC gain; known_rate : the body Earth rate (rad/s)
-    removed before filtering; warmup, duration, fs, lat : the scenario.
+    Attributes
+    ----------
+    errors : dict
+        Variant name -> :class:`fogbook.strapdown.NavErrors` with a leading run axis (n_runs, m+1, 3).
+    seeds : tuple of int
+        The seed of each run.
+    dc_gain : float
+        The filter's DC gain.
+    known_rate : numpy.ndarray
+        The body Earth rate (rad/s) removed before filtering.
+    warmup, duration, fs, lat : float
+        The scenario: warm-up and navigation time (s), IMU rate (Hz), latitude (rad).
     """
 
     errors: dict
@@ -136,12 +177,34 @@ class FilteredNavigation:
         return next(iter(self.errors.values())).t
 
     def horizontal_rms_m(self, variant: str) -> np.ndarray:
-        """Per run, RMS over the nodes of the horizontal position error (m)."""
+        """Per run, RMS over the nodes of the horizontal position error (m).
+
+        Parameters
+        ----------
+        variant : str
+            One of the variants navigated.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_runs,) RMS (m).
+        """
         p = self.errors[variant].pos_m[..., :2]
         return np.sqrt(np.mean(np.sum(p**2, axis=-1), axis=-1))
 
     def heading_rms(self, variant: str) -> np.ndarray:
-        """Per run, RMS over the nodes of the heading (up) attitude error phi_U (rad)."""
+        """Per run, RMS over the nodes of the heading (up) attitude error phi_U (rad).
+
+        Parameters
+        ----------
+        variant : str
+            One of the variants navigated.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_runs,) RMS (rad).
+        """
         return np.sqrt(np.mean(self.errors[variant].att[..., 2] ** 2, axis=-1))
 
 
@@ -166,6 +229,23 @@ def static_navigation(gyro: FogSpec, model: ArNoiseModel, seeds, *, lat: float, 
     accel : AccelSpec, optional
         Accelerometers (default: error-free, so only the gyros act).
     variants : sequence of names from :data:`VARIANTS`.
+
+    euler : (3,) array_like
+        Body attitude [pitch, roll, yaw] (rad), level and heading north by default.
+    model : fogbook.denoise.ArNoiseModel
+        The filter's AR-plus-noise model for samples at ``fs``.
+
+    Returns
+    -------
+    FilteredNavigation
+        The errors of every variant.
+
+    Raises
+    ------
+    TypeError
+        If ``gyro`` is not a FogSpec.
+    ValueError
+        If ``variants`` are not distinct names of :data:`VARIANTS`, or ``warmup`` is negative.
     """
     if not isinstance(gyro, FogSpec):
         raise TypeError(f"gyro must be a FogSpec, got {type(gyro).__name__}")
@@ -206,8 +286,16 @@ def static_navigation(gyro: FogSpec, model: ArNoiseModel, seeds, *, lat: float, 
 class GyroErrorProcess:
     """One gyro axis's error as a discrete process: xi_{k+1} = A xi_k + B w_k, e_k = C xi_k + D w_k.
 
-    e_k is the mean rate error over sample interval k (rad/s), w_k ~ N(0, I) white; P0 is the stationary
-    covariance of xi; dt the sample interval (s). ``variance`` is Var(e_k).
+    e_k is the mean rate error over sample interval k (rad/s), w_k ~ N(0, I) white. ``variance`` is Var(e_k).
+
+    Attributes
+    ----------
+    A, B, C, D : numpy.ndarray
+        The state-space matrices.
+    P0 : numpy.ndarray
+        The stationary covariance of xi.
+    dt : float
+        The sample interval (s).
     """
 
     A: np.ndarray
@@ -223,7 +311,18 @@ class GyroErrorProcess:
         return float(self.C @ self.P0 @ self.C + self.D @ self.D)
 
     def psd(self, f) -> np.ndarray:
-        """Two-sided PSD of e (rad^2/s^2/Hz) at frequencies ``f`` (Hz, |f| <= 1/(2 dt)): dt |H(e^{i 2 pi f dt})|^2."""
+        """Two-sided PSD of e (rad^2/s^2/Hz): dt ``|H(e^{i 2 pi f dt})|^2``.
+
+        Parameters
+        ----------
+        f : array_like
+            Frequencies (Hz), ``|f| <= 1/(2 dt)``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The PSD, shaped like ``f``.
+        """
         f = np.atleast_1d(np.asarray(f, float))
         z = np.exp(2j * np.pi * f * self.dt)
         n = self.A.shape[0]
@@ -259,9 +358,32 @@ def gyro_error_process(gyro: FogSpec, dt: float, model: ArNoiseModel | None = No
     """The gyro rate error of :func:`static_navigation`'s data, raw (``model=None``) or filtered.
 
     Exact for the simulator's ARW and first-order Markov terms (interval means of white noise and of an
-    Ornstein-Uhlenbeck process, Book eqs. 1-3, 1-13); other additive terms raise ``ValueError``. With a
-    filter model the process is the error after the steady-state filter (variants ``"filtered"``,
-    ``"unit_dc_gain"``: the known Earth rate is removed before filtering, so only the error is filtered).
+    Ornstein-Uhlenbeck process, Book eqs. 1-3, 1-13). With a filter model the process is the error after the
+    steady-state filter (variants ``"filtered"``, ``"unit_dc_gain"``: the known Earth rate is removed before
+    filtering, so only the error is filtered).
+
+    Parameters
+    ----------
+    gyro : fogbook.sim.FogSpec
+        The gyro.
+    dt : float
+        Sample interval (s).
+    model : fogbook.denoise.ArNoiseModel, optional
+        The filter's model; None for the raw error.
+    unit_dc_gain : bool
+        Scale the filter to unit DC gain.
+
+    Returns
+    -------
+    GyroErrorProcess
+        The process.
+
+    Raises
+    ------
+    TypeError
+        If ``gyro`` is not a FogSpec.
+    ValueError
+        If the spec has additive terms other than ARW and the Markov term.
     """
     if not isinstance(gyro, FogSpec):
         raise TypeError(f"gyro must be a FogSpec, got {type(gyro).__name__}")
@@ -292,8 +414,28 @@ def static_covariance(lat: float, process: GyroErrorProcess, duration: float, *,
     interval mean), the three axes independent; the navigation errors start at zero and the gyro
     process from its stationary covariance.
 
-    Returns ``(t, P)``: t (n+1,) from 0 in steps of ``process.dt``, P (n+1, 9, 9) in the order of
-    :data:`fogbook.ins_errors.STATE` (phi, dv, dlat, dlon, dh).
+    Parameters
+    ----------
+    lat : float
+        Latitude (rad).
+    process : GyroErrorProcess
+        Each gyro's error.
+    duration : float
+        Navigation time (s).
+    C_bn : (3, 3) array_like, optional
+        Body attitude; default level, heading north.
+
+    Returns
+    -------
+    t : (n+1,) numpy.ndarray
+        Times from 0 in steps of ``process.dt`` (s).
+    P : (n+1, 9, 9) numpy.ndarray
+        Covariances in the order of :data:`fogbook.ins_errors.STATE` (phi, dv, dlat, dlon, dh).
+
+    Raises
+    ------
+    TypeError
+        If ``process`` is not a GyroErrorProcess.
     """
     if not isinstance(process, GyroErrorProcess):
         raise TypeError(f"process must be a GyroErrorProcess, got {type(process).__name__}")
@@ -323,7 +465,22 @@ def static_covariance(lat: float, process: GyroErrorProcess, duration: float, *,
 
 
 def position_variance_m2(P, lat: float, h: float = 0.0) -> np.ndarray:
-    """East and north position variances (m^2), (..., 2), from the dlat, dlon variances of ``P`` (..., 9, 9)."""
+    """East and north position variances (m^2) from the dlat, dlon variances of ``P``.
+
+    Parameters
+    ----------
+    P : (..., 9, 9) array_like
+        Navigation error covariances (:func:`static_covariance`).
+    lat : float
+        Latitude (rad).
+    h : float
+        Height (m).
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 2) east and north variances (m^2).
+    """
     P = np.asarray(P, float)
     R_M, R_N = (float(r) for r in radii(lat))
     iL, il = STATE.index("dlat"), STATE.index("dlon")

@@ -82,9 +82,14 @@ STRESS_PROFILE = ((60.0, 24.0), (80.0, 24.0), (100.0, 24.0))   #: (degC, h) acce
 class StressChannels:
     """k channels recording one gyro's bias under accelerated stress (Book §6.2).
 
-    t_h : (n,) time (h); temperature : (n,) degC; value : (k, n) recorded bias (deg/h, with
-    outliers); true_bias : (n,); outlier : (k, n) bool; noise_deg_h : (k,) each channel's noise std
-    at the start.
+    Attributes
+    ----------
+    t_h : (n,) time (h).
+    temperature : (n,) degC.
+    value : (k, n) recorded bias (deg/h, with outliers).
+    true_bias : (n,) the true bias (deg/h).
+    outlier : (k, n) bool, where outliers were planted.
+    noise_deg_h : (k,) each channel's noise std at the start (deg/h).
     """
 
     t_h: np.ndarray
@@ -95,12 +100,24 @@ class StressChannels:
     noise_deg_h: np.ndarray
 
     def steps(self) -> list:
-        """Index arrays of the constant-temperature stress steps."""
+        """Index arrays of the constant-temperature stress steps.
+
+        Returns
+        -------
+        list of numpy.ndarray
+            One index array per step.
+        """
         edges = np.flatnonzero(np.diff(self.temperature)) + 1
         return np.split(np.arange(self.t_h.size), edges)
 
     def summary(self) -> str:
-        """Channels, points and planted outliers."""
+        """Channels, points and planted outliers.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"{self.value.shape[0]} channels x {self.value.shape[1]} points, "
                 f"{int(self.outlier.sum())} planted outliers")
 
@@ -111,6 +128,29 @@ def stress_channels(noise_deg_h=(0.004, 0.008, 0.016), profile=STRESS_PROFILE, s
 
     The simulator's drift spread is set to zero so every channel sees the same bias trend; each
     channel has its own noise level and outliers (``outlier_prob``, 8 sigma).
+
+    Parameters
+    ----------
+    noise_deg_h : sequence of float
+        Each channel's noise std (deg/h), > 0.
+    profile : sequence
+        (degC, h) accelerated-stress steps, as :data:`STRESS_PROFILE`.
+    sample_interval_s : float
+        Sampling interval (s).
+    outlier_prob : float
+        Probability of an outlier per point.
+    rng : numpy.random.Generator or int, optional
+        Source of the noise.
+
+    Returns
+    -------
+    StressChannels
+        The channels.
+
+    Raises
+    ------
+    ValueError
+        If a channel's noise is not positive.
     """
     noise = as_array(noise_deg_h, "noise_deg_h", ndim=1, min_len=2)
     if np.any(noise <= 0):
@@ -130,6 +170,25 @@ def clean_channels(ch: StressChannels, method: str = "pauta", trend_degree: int 
     Within a constant-temperature step the equivalent age grows linearly and the noise nearly
     constantly, so a criterion with a low-degree trend applies; across steps the noise grows
     ten-fold and the trend bends, and one global criterion misses outliers of the quiet early steps.
+
+    Parameters
+    ----------
+    ch : StressChannels
+        The channels.
+    method : str
+        Outlier criterion of :func:`fogbook.fault.reject_outliers`.
+    trend_degree : int
+        Degree of the trend within a step.
+
+    Returns
+    -------
+    numpy.ndarray
+        (k, n) values with rejected points NaN.
+
+    Raises
+    ------
+    TypeError
+        If ``ch`` is not StressChannels.
     """
     if not isinstance(ch, StressChannels):
         raise TypeError(f"ch must be StressChannels, got {type(ch).__name__}")
@@ -148,8 +207,14 @@ def clean_channels(ch: StressChannels, method: str = "pauta", trend_degree: int 
 class GreyGain:
     """One-step-ahead forecast RMSE of each grey variant on a series, and its gain over GM(1,1).
 
-    rmse : dict variant -> RMSE (unit of the data); gain : dict variant -> 1 - rmse/rmse_GM(1,1)
-    (positive: better); window : points per fit.
+    Attributes
+    ----------
+    rmse : dict
+        Variant -> RMSE (unit of the data).
+    gain : dict
+        Variant -> 1 - rmse/rmse_GM(1,1) (positive: better).
+    window : int
+        Points per fit.
     """
 
     rmse: dict
@@ -157,7 +222,13 @@ class GreyGain:
     window: int
 
     def summary(self) -> str:
-        """One line per variant."""
+        """One line per variant.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return "\n".join(f"{k:<22s} RMSE {self.rmse[k]:.4g}  gain {100 * self.gain[k]:+.1f} %" for k in self.rmse)
 
 
@@ -182,6 +253,25 @@ def grey_improvement_gains(x, window: int = 8, start: int | None = None) -> Grey
 
     The rolling window is itself the metabolic improvement; its gain is measured separately by
     :func:`fogbook.fault.rolling_forecast` against a single model fitted once (see the notebook).
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The series.
+    window : int
+        Points per fit.
+    start : int, optional
+        First forecast index (default ``window``).
+
+    Returns
+    -------
+    GreyGain
+        RMSE and gain per variant.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` has no point after ``start``.
     """
     x = as_array(x, "x", ndim=1)
     window = check_int(window, "window", minimum=5)
@@ -202,7 +292,20 @@ def grey_improvement_gains(x, window: int = 8, start: int | None = None) -> Grey
 # GNSS and INS scenarios
 # ----------------------------------------------------------------------------
 def enu_from_geodetic(pos, ref) -> np.ndarray:
-    """ENU offsets (m) of geodetic positions (..., 3) [lat, lon, h] from ``ref`` (small-offset form)."""
+    """ENU offsets (m) of geodetic positions from ``ref`` (small-offset form).
+
+    Parameters
+    ----------
+    pos : (..., 3) array_like
+        [lat rad, lon rad, h m].
+    ref : (3,) array_like
+        The reference position.
+
+    Returns
+    -------
+    numpy.ndarray
+        (..., 3) east, north, up (m).
+    """
     pos = as_array(pos, "pos", finite=False)
     ref = as_array(ref, "ref", shape=(3,), ndim=1)
     r_m, r_n = earth.radii(ref[0])
@@ -233,11 +336,19 @@ def make_fault(kind: str, size: float, start: float, duration: float = math.inf)
 class DetectionScenario:
     """Shared parts of a detection study: the drive, its IMU and the free-inertial solutions.
 
-    truth : MotionTruth; imu_runs : list of ImuData (one per seed); ins_pos : (R, m+1, 3) INS
-    positions at the navigation nodes; nav_t : (m+1,) node times; receiver : fault-free receiver;
-    ins : the INS at the receiver's fix epochs with its true error (:class:`InsFixes`, for the open-loop
-    filters of §6.4.1); config : the error-state filter tuning that matches the simulated IMU and the INS's
-    initial errors (:class:`fogbook.integration.IntegrationConfig`).
+    Attributes
+    ----------
+    truth : fogbook.sim.MotionTruth
+        The drive.
+    ins_pos : (R, m+1, 3) INS positions at the navigation nodes.
+    nav_t : (m+1,) node times (s).
+    receiver : fogbook.sim.GnssReceiver
+        The fault-free receiver.
+    seeds : (R,) the IMU seed of each run.
+    ins : InsFixes or None
+        The INS at the receiver's fix epochs with its true error (for the open-loop filters of §6.4.1).
+    config : fogbook.integration.IntegrationConfig or None
+        The error-state filter tuning that matches the simulated IMU and the INS's initial errors.
     """
 
     truth: object
@@ -264,6 +375,24 @@ def detection_scenario(n_seeds: int = 20, duration_s: float = 180.0, fs: float =
 
     ``seeds``: the IMU seed of each run (e.g. :func:`fogbook.book.claims.seed_set`); when given it sets the
     number of runs and ``n_seeds`` and ``rng`` are not used. By default the seeds are drawn from ``rng``.
+
+    Parameters
+    ----------
+    n_seeds : int
+        Runs, without ``seeds``.
+    duration_s : float
+        Length of the drive (s).
+    fs : float
+        IMU rate (Hz).
+    rng : numpy.random.Generator or int
+        Source of the seeds without ``seeds``.
+    seeds : sequence of int, optional
+        The IMU seed of each run.
+
+    Returns
+    -------
+    DetectionScenario
+        The shared parts.
     """
     duration_s = check_positive(duration_s, "duration_s")
     if seeds is None:
@@ -338,9 +467,25 @@ def filter_nis(z, dt: float, sigma, jerk: float = 0.02, p0=(10.0, 1.0, 0.1)) -> 
 class DetectionStudy:
     """Fault-detection performance over many seeds for one fault (Book §6.6).
 
-    kind, size, onset_s; t_fix : (n,) fix times; stats : dict detector -> (R, n) statistic;
-    roc : dict detector -> RocCurve; at_fa : dict detector -> DetectionStats at the threshold
-    whose false-alarm rate is closest below ``target_fa``; onset : onset index; horizon : epochs.
+    Attributes
+    ----------
+    kind : str
+        Fault kind.
+    size : float
+        Fault size.
+    onset_s : float
+        Fault onset (s).
+    t_fix : (n,) fix times (s).
+    stats : dict
+        Detector -> (R, n) statistic.
+    roc : dict
+        Detector -> RocCurve.
+    at_fa : dict
+        Detector -> DetectionStats at the threshold whose false-alarm rate is closest below ``target_fa``.
+    onset : int
+        Onset index.
+    horizon : int
+        Epochs after the onset counted.
     """
 
     kind: str
@@ -354,7 +499,13 @@ class DetectionStudy:
     horizon: int
 
     def summary(self) -> str:
-        """One line per detector: AUC, detection, delay at the target false-alarm rate."""
+        """One line per detector: AUC, detection, delay at the target false-alarm rate.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         lines = [f"{self.kind} fault, size {self.size:g}: {next(iter(self.stats.values())).shape[0]} runs"]
         for name in self.stats:
             d = self.at_fa[name]
@@ -387,6 +538,47 @@ def detection_study(scenario: DetectionScenario, kind: str = "step", size: float
     innovation covariance before this fix's fading, ``nis_unfaded``: the strong tracking would otherwise
     inflate S with the very innovation it tests) and ``"hybrid " + name`` its windowed sum with the grey
     statistic. ``rho``, ``beta``: the strong tracking's factors.
+
+    Parameters
+    ----------
+    scenario : DetectionScenario
+        The runs.
+    kind : str
+        Fault kind (:func:`make_fault`).
+    size : float
+        Fault size.
+    onset_s : float
+        Fault onset (s).
+    rng : numpy.random.Generator or int
+        Source of the GNSS seeds without ``gnss_seeds``.
+    grey_window : int
+        Points of the grey model.
+    hybrid_window : int
+        Fixes summed by the hybrid detector.
+    horizon : int
+        Fixes after the onset counted.
+    target_fa : float
+        False-alarm rate of the reported operating point.
+    start : int
+        First fix counted for false alarms.
+    gnss_seeds : sequence of int, optional
+        One GNSS seed per run.
+    filters : sequence of str
+        Open-loop filters to add as detectors.
+    rho, beta : float
+        The strong tracking's factors.
+
+    Returns
+    -------
+    DetectionStudy
+        Statistics, ROC curves and operating points.
+
+    Raises
+    ------
+    TypeError
+        If ``scenario`` is not a DetectionScenario.
+    ValueError
+        If ``filters`` need an INS the scenario lacks or whose epochs differ, or the fault horizon exceeds the run.
     """
     if not isinstance(scenario, DetectionScenario):
         raise TypeError(f"scenario must be a DetectionScenario, got {type(scenario).__name__}")
@@ -440,10 +632,15 @@ def detection_study(scenario: DetectionScenario, kind: str = "step", size: float
 class InsFixes:
     """R free-running INS solutions at the GNSS fix epochs, what the open-loop filters need, and their truth.
 
-    t, dt : (K,) fix epochs and the intervals ending there (s); pos, vel : (R, K, 3) INS position [lat, lon, h]
-    and velocity; f_n : (R, K, 3) mean specific force in ENU over each interval (the IMU's velocity increments
-    turned by the mid-interval attitude); C_bn : (R, K, 3, 3) mid-interval attitude; err : (R, K, 15) the true INS
-    error in the :data:`fogbook.ins_errors.STATE` order (INS minus truth; eps, nabla the simulated biases).
+    Attributes
+    ----------
+    t, dt : (K,) fix epochs and the intervals ending there (s).
+    pos, vel : (R, K, 3) INS position [lat, lon, h] and velocity.
+    f_n : (R, K, 3) mean specific force in ENU over each interval (the IMU's velocity increments turned by the
+        mid-interval attitude).
+    C_bn : (R, K, 3, 3) mid-interval attitude.
+    err : (R, K, 15) the true INS error in the :data:`fogbook.ins_errors.STATE` order (INS minus truth; eps, nabla
+        the simulated biases).
     """
 
     t: np.ndarray
@@ -462,10 +659,33 @@ def _fix_times(receiver: GnssReceiver, truth, nav_t) -> np.ndarray:
 
 
 def ins_at_fixes(truth, nav, dv, t_fix, gyro_bias, accel_bias) -> InsFixes:
-    """The :class:`InsFixes` of a batch navigation ``nav`` (NavResult with a leading run axis) of the IMU
-    velocity increments ``dv`` (R, N, 3) along ``truth`` (MotionTruth), at the epochs ``t_fix`` (on
-    navigation nodes); ``gyro_bias`` (R, 3) rad/s and ``accel_bias`` (R, 3) m/s^2 the simulated constant
-    sensor biases (the true eps and nabla)."""
+    """The :class:`InsFixes` of a batch navigation at the epochs ``t_fix``.
+
+    Parameters
+    ----------
+    truth : fogbook.sim.MotionTruth
+        The drive.
+    nav : fogbook.strapdown.NavResult
+        Batch navigation with a leading run axis.
+    dv : (R, N, 3) array_like
+        The IMU velocity increments.
+    t_fix : array_like
+        Fix epochs, on navigation nodes (s).
+    gyro_bias : (R, 3) array_like
+        The simulated constant gyro biases (rad/s).
+    accel_bias : (R, 3) array_like
+        The simulated constant accelerometer biases (m/s^2).
+
+    Returns
+    -------
+    InsFixes
+        The INS at the fixes.
+
+    Raises
+    ------
+    ValueError
+        If an epoch is not on a navigation node after the start.
+    """
     t_fix = as_array(t_fix, "t_fix", ndim=1)
     n = nav.n_samples
     T = n * truth.dt
@@ -527,6 +747,32 @@ def nonlinear_scenario(seeds, *, duration_s: float = 180.0, fs: float = 20.0, he
     velocity and position errors ~ N(0, ``vel_sigma``^2) and N(0, ``pos_sigma_m``^2), vertical channel fixed. The
     errors come from the seed's own generator (``default_rng((seed, 641))``), the IMU noise from ``rng=seed``.
     ``config`` is the filter tuning with exactly that prior, so a consistent filter has NEES ~ chi-square.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One seed per run.
+    duration_s : float
+        Length of the drive (s).
+    fs : float
+        IMU rate (Hz).
+    heading_sigma_deg, level_sigma_deg : float
+        Prior 1-sigma of the initial heading and level errors (deg).
+    vel_sigma : float
+        Prior 1-sigma of the horizontal velocity error (m/s).
+    pos_sigma_m : float
+        Prior 1-sigma of the horizontal position error (m).
+    gyro_bias_deg_h : float
+        1-sigma of the gyro biases (deg/h).
+    accel_bias_ug : float
+        1-sigma of the accelerometer biases (ug).
+    drive : {"turns", "straight"}
+        The drive.
+
+    Returns
+    -------
+    DetectionScenario
+        The runs, with the INS at the fixes and the matching filter tuning.
     """
     seeds = _check_seeds(seeds, "seeds")
     drive = check_choice(drive, "drive", _DRIVES)
@@ -569,8 +815,15 @@ def nonlinear_scenario(seeds, *, duration_s: float = 180.0, fs: float = 20.0, he
 class ConsistencyStudy:
     """Open-loop filters on R fault-free runs of a scenario (Book §6.4.1, §6.5.3).
 
-    t : (K,) fix epochs; runs : dict method -> OpenLoopRun (with covariances); err : (R, K, 15) the true INS
-    error; seeds; states : the NEES states (attitude, horizontal velocity and position: 7 dof).
+    Attributes
+    ----------
+    t : (K,) fix epochs (s).
+    runs : dict
+        Method -> :class:`fogbook.integration.OpenLoopRun` (with covariances).
+    err : (R, K, 15) the true INS error.
+    seeds : (R,) the GNSS seeds.
+    states : tuple of int
+        The NEES states (attitude, horizontal velocity and position: 7 dof).
     """
 
     t: np.ndarray
@@ -580,18 +833,60 @@ class ConsistencyStudy:
     states: tuple = (0, 1, 2, 3, 4, 6, 7)
 
     def nees(self, method: str) -> np.ndarray:
-        """(R, K) NEES of ``method`` over :attr:`states`."""
+        """(R, K) NEES of ``method`` over :attr:`states`.
+
+        Parameters
+        ----------
+        method : str
+            A method run.
+
+        Returns
+        -------
+        numpy.ndarray
+            The NEES.
+        """
         return self.runs[method].nees(self.err, self.states)
 
     def mean_nees(self, method: str, start: int = 0) -> np.ndarray:
-        """(R,) per-run mean NEES over the fixes from ``start`` on (chi-square mean: len(states))."""
+        """(R,) per-run mean NEES over the fixes from ``start`` on (chi-square mean: len(states)).
+
+        Parameters
+        ----------
+        method : str
+            A method run.
+        start : int
+            First fix.
+
+        Returns
+        -------
+        numpy.ndarray
+            The means.
+        """
         return self.nees(method)[:, start:].mean(axis=1)
 
     def heading_error(self, method: str) -> np.ndarray:
-        """(R, K) heading error of the estimate, x_phiU - true phi_U (rad)."""
+        """(R, K) heading error of the estimate, x_phiU - true phi_U (rad).
+
+        Parameters
+        ----------
+        method : str
+            A method run.
+
+        Returns
+        -------
+        numpy.ndarray
+            The errors.
+        """
         return self.runs[method].x[..., 2] - self.err[..., 2]
 
     def summary(self) -> str:
+        """One line per method: mean NEES against its chi-square mean, final heading error.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         dof = len(self.states)
         return "\n".join(f"{m:<8s} mean NEES {self.mean_nees(m).mean():8.2f} (chi-square {dof}); final |heading error| "
                          f"RMS {math.degrees(float(np.sqrt(np.mean(self.heading_error(m)[:, -1] ** 2)))):.3f} deg"
@@ -600,9 +895,32 @@ class ConsistencyStudy:
 
 def consistency_study(scenario: DetectionScenario, gnss_seeds, methods=("kf", "cdkf", "st-cdkf"), *,
                       rho: float = 0.95, beta: float = 1.0) -> ConsistencyStudy:
-    """Run the open-loop filters of :func:`fogbook.integration.open_loop_batch` (linear KF on the linear model;
-    CDKF and strong-tracking CDKF on the nonlinear one) on fault-free GNSS fixes (one seed per run from
-    ``gnss_seeds``, kept apart from the scenario's IMU seeds) and keep what a consistency test needs."""
+    """Run the open-loop filters on fault-free GNSS fixes and keep what a consistency test needs.
+
+    The filters of :func:`fogbook.integration.open_loop_batch`: linear KF on the linear model; CDKF and
+    strong-tracking CDKF on the nonlinear one.
+
+    Parameters
+    ----------
+    scenario : DetectionScenario
+        With its INS at the fixes (:func:`nonlinear_scenario`).
+    gnss_seeds : sequence of int
+        One GNSS seed per run, kept apart from the scenario's IMU seeds.
+    methods : sequence of str
+        Filters to run.
+    rho, beta : float
+        The strong tracking's factors.
+
+    Returns
+    -------
+    ConsistencyStudy
+        The runs and the true errors.
+
+    Raises
+    ------
+    TypeError
+        If ``scenario`` has no INS at the fixes.
+    """
     if not isinstance(scenario, DetectionScenario) or scenario.ins is None or scenario.config is None:
         raise TypeError("scenario must be a DetectionScenario with its INS at the fixes (nonlinear_scenario)")
     r = scenario.seeds.size
@@ -625,10 +943,16 @@ def consistency_study(scenario: DetectionScenario, gnss_seeds, methods=("kf", "c
 class BridgeDemo:
     """Loosely coupled INS/GNSS with the raw faulty fixes and with grey-checked, bridged fixes (Book §6.4).
 
-    t : (m,) navigation times; err_raw, err_bridged, err_excluded : (m,) horizontal position error (m)
-    with the raw fixes, the grey-bridged fixes and the rejected fixes left out;
-    check : GreyCheck of the fixes; fault_window : (start, end) s; gnss_err : (k,) horizontal
-    error of the raw fixes (m).
+    Attributes
+    ----------
+    t : (m,) navigation times (s).
+    err_raw, err_bridged, err_excluded : (m,) horizontal position error (m) with the raw fixes, the grey-bridged
+        fixes and the rejected fixes left out.
+    check : fogbook.fault.GreyCheck
+        The grey check of the fixes.
+    t_fix : (k,) fix times (s).
+    fault_window : (start, end) of the fault (s).
+    gnss_err : (k,) horizontal error of the raw fixes (m).
     """
 
     t: np.ndarray
@@ -641,7 +965,18 @@ class BridgeDemo:
     gnss_err: np.ndarray
 
     def max_error(self, which: str = "raw") -> float:
-        """Largest horizontal error (m) of the raw or bridged solution inside the fault window."""
+        """Largest horizontal error (m) of a solution inside the fault window.
+
+        Parameters
+        ----------
+        which : {"raw", "bridged", "excluded"}
+            The solution.
+
+        Returns
+        -------
+        float
+            The error (m).
+        """
         which = check_choice(which, "which", ("raw", "bridged", "excluded"))
         e = {"raw": self.err_raw, "bridged": self.err_bridged, "excluded": self.err_excluded}[which]
         a, b = self.fault_window
@@ -649,7 +984,13 @@ class BridgeDemo:
         return float(np.max(e[sel]))
 
     def summary(self) -> str:
-        """Largest errors in the fault window."""
+        """Largest errors in the fault window.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"max horizontal error in the fault window: raw fixes {self.max_error('raw'):.2f} m, "
                 f"grey-bridged {self.max_error('bridged'):.2f} m, rejected fixes left out "
                 f"{self.max_error('excluded'):.2f} m; {self.check.summary()}")
@@ -697,7 +1038,32 @@ def bridge_demo(kind: str = "step", size: float = 15.0, fault_window=(100.0, 120
                 threshold: float = 16.27, window: int = 10, max_bridge: int = 25, rng=3) -> BridgeDemo:
     """One INS/GNSS drive with a GNSS fault, integrated three ways (Book §6.4): with the raw fixes,
     with the grey-checked fixes bridged by the grey forecast, and with the rejected fixes excluded
-    (the INS coasts). ``threshold`` 16.27 is the 99.9 % point of chi-square(3)."""
+    (the INS coasts). ``threshold`` 16.27 is the 99.9 % point of chi-square(3).
+
+    Parameters
+    ----------
+    kind : str
+        Fault kind (:func:`make_fault`).
+    size : float
+        Fault size.
+    fault_window : (float, float)
+        Start and end of the fault (s).
+    duration_s : float
+        Length of the drive (s).
+    threshold : float
+        Grey-check threshold (16.27 is the 99.9 % point of chi-square(3)).
+    window : int
+        Points of the grey model.
+    max_bridge : int
+        Longest run of fixes bridged by the forecast.
+    rng : numpy.random.Generator or int
+        Source of the records.
+
+    Returns
+    -------
+    BridgeDemo
+        The three integrations.
+    """
     truth, imu, fixes, chk = _bridge_inputs(kind, size, fault_window, duration_s, threshold, window, max_bridge, rng)
     cfg = IntegrationConfig(**_BRIDGE_CONFIG)
     results = [loosely_coupled(imu, g, truth.q_bn[0], truth.vel_n[0], truth.pos[0], cfg) for g in fixes]
@@ -709,7 +1075,32 @@ def bridge_demos(seeds, kind: str = "step", size: float = 15.0, fault_window=(10
                  max_bridge: int = 25) -> list:
     """:func:`bridge_demo` for each of ``seeds`` (``rng=seed``: the same records), all 3 x len(seeds)
     integrations in one :func:`fogbook.integration.loosely_coupled_batch` call (equal to the one-run
-    filter up to the strapdown block iteration's stop tolerance)."""
+    filter up to the strapdown block iteration's stop tolerance).
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One seed per demo.
+    kind : str
+        Fault kind (:func:`make_fault`).
+    size : float
+        Fault size.
+    fault_window : (float, float)
+        Start and end of the fault (s).
+    duration_s : float
+        Length of the drive (s).
+    threshold : float
+        Grey-check threshold (16.27 is the 99.9 % point of chi-square(3)).
+    window : int
+        Points of the grey model.
+    max_bridge : int
+        Longest run of fixes bridged by the forecast.
+
+    Returns
+    -------
+    list of BridgeDemo
+        One per seed.
+    """
     seeds = _check_seeds(seeds, "seeds")
     runs = [_bridge_inputs(kind, size, fault_window, duration_s, threshold, window, max_bridge, int(sd))
             for sd in seeds]
@@ -728,10 +1119,19 @@ def bridge_demos(seeds, kind: str = "step", size: float = 15.0, fault_window=(10
 class TrendPrediction:
     """Forecast errors of ``steps``-ahead predictors along a positive trend series (Book §6.5.4).
 
-    k : (m,) indices at which forecasts were made; forecasts : dict name -> (m,) forecast of
-    x[k + steps]; rmse : dict name -> RMSE over all k; rmse_after : dict name -> RMSE over the
-    forecasts made after ``change`` (the stress step), or NaN; lam : (n,) fading factors of the
-    strong-tracking CDKF; truth : (m,) the values forecast, x[k + steps].
+    Attributes
+    ----------
+    k : (m,) indices at which forecasts were made.
+    steps : int
+        Steps ahead.
+    forecasts : dict
+        Name -> (m,) forecast of x[k + steps].
+    rmse : dict
+        Name -> RMSE over all k.
+    rmse_after : dict
+        Name -> RMSE over the forecasts made after ``change`` (the stress step), or NaN.
+    lam : (n,) fading factors of the strong-tracking CDKF.
+    truth : (m,) the values forecast, x[k + steps], or None.
     """
 
     k: np.ndarray
@@ -743,7 +1143,23 @@ class TrendPrediction:
     truth: np.ndarray | None = None
 
     def rmse_between(self, lo: int, hi: int) -> dict:
-        """RMSE of each predictor over the forecasts made at lo <= k < hi (e.g. the points after a stress step)."""
+        """RMSE of each predictor over the forecasts made at lo <= k < hi (e.g. the points after a stress step).
+
+        Parameters
+        ----------
+        lo, hi : int
+            The index range.
+
+        Returns
+        -------
+        dict
+            Name -> RMSE.
+
+        Raises
+        ------
+        ValueError
+            If the prediction holds no truth, or no forecast was made in the range.
+        """
         if self.truth is None:
             raise ValueError("this TrendPrediction holds no truth (made by hand): rmse_between needs it")
         sel = (self.k >= lo) & (self.k < hi)
@@ -752,7 +1168,13 @@ class TrendPrediction:
         return {n: float(np.sqrt(np.mean((f[sel] - self.truth[sel]) ** 2))) for n, f in self.forecasts.items()}
 
     def summary(self) -> str:
-        """One line per predictor."""
+        """One line per predictor.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return "\n".join(f"{n:<22s} RMSE {self.rmse[n]:.4g}  after the change {self.rmse_after[n]:.4g}"
                          for n in self.rmse)
 
@@ -773,6 +1195,35 @@ def trend_prediction_study(x, steps: int = 4, window: int = 8, change: int | Non
 
     ``r`` is the measurement variance (default: half the variance of the first differences,
     as :func:`fogbook.fault.adaptive_fusion`); ``q`` the rate random-walk variance per step.
+
+    Parameters
+    ----------
+    x : (n,) array_like
+        The positive trend series.
+    steps : int
+        Steps ahead.
+    window : int
+        Points of the rolling GM(1,1).
+    change : int, optional
+        Index of a stress step, for ``rmse_after``.
+    q : float
+        Rate random-walk variance per step.
+    r : float, optional
+        Measurement variance.
+    beta : float
+        Weakening factor of the strong tracking.
+    start : int, optional
+        First forecast index.
+
+    Returns
+    -------
+    TrendPrediction
+        The forecasts and their errors.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not positive.
     """
     from_x = as_array(x, "x", ndim=1, min_len=window + steps + 2)
     if np.any(from_x <= 0):
@@ -820,8 +1271,15 @@ def trend_prediction_study(x, steps: int = 4, window: int = 8, change: int | Non
 class StepTracking:
     """A Kalman filter and a strong tracking KF following a level that jumps (Book §6.5.2), one row per seed.
 
-    seeds : (R,); level : (n,) true level; z : (R, n) measurements (unit white noise); kf, stkf : (R, n)
-    estimates; lam : (R, n) fading factors of the STKF; onset : index of the jump.
+    Attributes
+    ----------
+    seeds : (R,) the seeds.
+    level : (n,) true level.
+    z : (R, n) measurements (unit white noise).
+    kf, stkf : (R, n) estimates.
+    lam : (R, n) fading factors of the STKF.
+    onset : int
+        Index of the jump.
     """
 
     seeds: np.ndarray
@@ -833,14 +1291,43 @@ class StepTracking:
     onset: int
 
     def rms_ratio(self, lo: int, hi: int) -> np.ndarray:
-        """(R,) RMS error of the STKF over steps lo <= k < hi divided by the KF's."""
+        """(R,) RMS error of the STKF over steps lo <= k < hi divided by the KF's.
+
+        Parameters
+        ----------
+        lo, hi : int
+            The step range, 0 <= lo < hi <= n.
+
+        Returns
+        -------
+        numpy.ndarray
+            The ratios.
+
+        Raises
+        ------
+        ValueError
+            For a bad range.
+        """
         if not 0 <= lo < hi <= self.level.size:
             raise ValueError(f"need 0 <= lo < hi <= {self.level.size}, got lo={lo}, hi={hi}")
         e_kf, e_st = self.kf[:, lo:hi] - self.level[lo:hi], self.stkf[:, lo:hi] - self.level[lo:hi]
         return np.sqrt(np.mean(e_st**2, axis=1) / np.mean(e_kf**2, axis=1))
 
     def settle(self, which: str = "kf", tol: float = 1.0) -> np.ndarray:
-        """(R,) steps after the onset until |error| < ``tol`` first (n - onset when never within the run)."""
+        """(R,) steps after the onset until ``|error|`` < ``tol`` first (n - onset when never within the run).
+
+        Parameters
+        ----------
+        which : {"kf", "stkf"}
+            The filter.
+        tol : float
+            The tolerance (noise sigmas).
+
+        Returns
+        -------
+        numpy.ndarray
+            The settling steps.
+        """
         est = {"kf": self.kf, "stkf": self.stkf}[check_choice(which, "which", ("kf", "stkf"))]
         inside = np.abs(est[:, self.onset:] - self.level[self.onset:]) < check_positive(tol, "tol")
         return np.where(inside.any(axis=1), np.argmax(inside, axis=1), inside.shape[1])
@@ -848,9 +1335,36 @@ class StepTracking:
 
 def step_tracking_study(seeds, n: int = 200, onset: int = 100, step: float = 8.0, q: float = 1e-4,
                         rho: float = 0.95, beta: float = 3.0) -> StepTracking:
-    """A level measured with unit white noise, modelled as a slow random walk (variance ``q`` per step),
-    jumps by ``step`` (in noise sigmas) at ``onset``; a KF and a strong tracking KF (``rho``, ``beta``)
-    follow it (Book §6.5.2). One run per seed (the noise of run i from ``seeds[i]``)."""
+    """A KF and a strong tracking KF following a level that jumps (Book §6.5.2), one run per seed.
+
+    The level is measured with unit white noise, modelled as a slow random walk, and jumps at ``onset``; the
+    noise of run i comes from ``seeds[i]``.
+
+    Parameters
+    ----------
+    seeds : sequence of int
+        One seed per run.
+    n : int
+        Steps.
+    onset : int
+        Index of the jump, < n.
+    step : float
+        Size of the jump (noise sigmas).
+    q : float
+        Random-walk variance per step of the model.
+    rho, beta : float
+        The strong tracking's factors.
+
+    Returns
+    -------
+    StepTracking
+        The estimates.
+
+    Raises
+    ------
+    ValueError
+        If ``onset`` is not below n.
+    """
     seeds = _check_seeds(seeds, "seeds")
     n = check_int(n, "n", minimum=4)
     onset = check_int(onset, "onset", minimum=1)

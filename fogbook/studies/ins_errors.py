@@ -28,18 +28,44 @@ def monte_carlo(truth: MotionTruth, gyro: FogSpec, accel: AccelSpec, n_runs: int
     (``accel.bias_ug``) — the spec's bias read as a turn-on repeatability, as
     :meth:`fogbook.ins_errors.ImuErrorSpec.from_specs` models it — and the simulator adds every
     other term of the specs (ARW, VRW, ...) while measuring ``truth``. The initial attitude error
-    phi0 (rad, scalar or [E, N, U] sigmas ``att0``) enters as C_bn' = (I - [phi0 x]) C_bn, the
-    velocity error with sigma ``vel0`` (m/s). All runs are navigated at once.
+    phi0 enters as C_bn' = (I - [phi0 x]) C_bn. All runs are navigated at once.
 
-    ``seeds`` (optional): one seed per run (e.g. :func:`fogbook.book.claims.seed_set`); run k then draws
-    its biases, noise and initial errors from ``seeds[k]`` alone, so that each run can enter an ensemble
-    under its own seed. ``rng`` is then not used and ``n_runs`` may be omitted (when given it must equal
-    ``len(seeds)``).
+    Parameters
+    ----------
+    truth : fogbook.sim.MotionTruth
+        The exact motion (``sim.static``, ``sim.driven``, ...).
+    gyro : fogbook.sim.FogSpec
+        Gyro datasheet; its bias is drawn per run as a turn-on bias.
+    accel : fogbook.sim.AccelSpec
+        Accelerometer datasheet; its bias is drawn per run likewise.
+    n_runs : int, optional
+        Number of runs; may be omitted when ``seeds`` is given (when given it must equal ``len(seeds)``).
+    rng : numpy.random.Generator or int, optional
+        Source of every random draw when ``seeds`` is not given.
+    att0 : float or (3,) array_like
+        Initial attitude-error sigmas [E, N, U] (rad; a scalar for all three), >= 0.
+    vel0 : float
+        Initial velocity-error sigma (m/s).
+    n_samples : int
+        Sub-samples per navigation update (:func:`fogbook.strapdown.navigate`).
+    vertical : str
+        Vertical channel of the navigation (``"fixed"`` holds the height, as :func:`fogbook.strapdown.navigate`).
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`); run k then draws its biases, noise and
+        initial errors from ``seeds[k]`` alone, so each run can enter an ensemble under its own seed, and
+        ``rng`` is not used.
 
     Returns
     -------
     fogbook.strapdown.NavErrors
         Errors with a leading run axis (n_runs, m+1, 3).
+
+    Raises
+    ------
+    TypeError
+        If ``truth`` is not a ``MotionTruth`` or the specs are not a ``FogSpec`` and an ``AccelSpec``.
+    ValueError
+        If neither ``n_runs`` nor ``seeds`` is given, or ``att0`` is negative.
     """
     if not isinstance(truth, MotionTruth):
         raise TypeError(f"truth must be a MotionTruth, got {type(truth).__name__}")

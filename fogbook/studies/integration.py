@@ -36,8 +36,15 @@ MODELS = ("constant", "markov")
 
 
 def drive_segments() -> list:
-    """A 600-s drive (Book §3.4): start, accelerate to 12 m/s, two turns, an S-bend, braking and restart,
-    so the heading is observable through the accelerations before the outage."""
+    """A 600-s drive (Book §3.4): start, accelerate to 12 m/s, two turns, an S-bend, braking and restart.
+
+    The heading is observable through the accelerations before the outage.
+
+    Returns
+    -------
+    list of fogbook.sim.motion.Segment
+        The segments, for :func:`fogbook.sim.driven`.
+    """
     S = Segment
     return [S.cruise(20.0), S.accelerate(20.0, 12.0), S.cruise(60.0), S.turn(20.0, np.pi / 2), S.cruise(60.0),
             S(20.0, dspeed=-6.0, dheading=-np.pi / 2), S.cruise(60.0), S.turn(15.0, 1.0), S.turn(15.0, -1.0),
@@ -48,11 +55,23 @@ def drive_segments() -> list:
 class GyroModelNavStudy:
     """Both gyro truths against both filter models in loosely coupled INS/GNSS navigation (Book §3.4).
 
-    t : (k,) GNSS epochs (s); outage : (start, end) s; valid : (k,) fix used;
-    heading_err, heading_sigma : dict (truth, model) -> (runs, k) heading error phi_U of the integrated
-    solution and the filter's 1 sigma (rad); pos_err, pos_sigma : (runs, k, 2) east/north position error and
-    1 sigma (m); nav_nees : (runs, k) diagonal NEES of the 9 navigation states averaged over them;
-    sigma_deg_h, tc_s : the gyro error's sigma and correlation time.
+    Keys of the dicts are (truth, model) pairs of :data:`TRUTHS` and :data:`MODELS`.
+
+    Attributes
+    ----------
+    t : (k,) GNSS epochs (s).
+    outage : (start, end) of the GNSS outage (s).
+    valid : (k,) whether each fix was used.
+    heading_err, heading_sigma : dict
+        (truth, model) -> (runs, k) heading error phi_U of the integrated solution and the filter's 1 sigma (rad).
+    pos_err, pos_sigma : dict
+        (truth, model) -> (runs, k, 2) east/north position error and 1 sigma (m).
+    nav_nees : dict
+        (truth, model) -> (runs, k) diagonal NEES of the 9 navigation states averaged over them.
+    sigma_deg_h, tc_s : float
+        The gyro error's sigma (deg/h) and correlation time (s).
+    seeds : tuple of int or None
+        The runs' seeds, when the study was run on a seed set.
     """
 
     t: np.ndarray
@@ -71,40 +90,124 @@ class GyroModelNavStudy:
         return (self.t >= self.outage[0]) & (self.t <= self.outage[1])
 
     def inside_3sigma(self, key) -> dict:
-        """Fraction of (run, epoch) pairs inside +-3 sigma: heading, horizontal position (both axes)."""
+        """Fraction of (run, epoch) pairs inside +-3 sigma: heading, horizontal position (both axes).
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        dict of str to float
+            "heading" and "position" fractions.
+        """
         h = np.abs(self.heading_err[key]) <= 3 * self.heading_sigma[key]
         p = np.all(np.abs(self.pos_err[key]) <= 3 * self.pos_sigma[key], axis=-1)
         return {"heading": float(h.mean()), "position": float(p.mean())}
 
     def rms_heading(self, key) -> float:
-        """RMS heading error (rad) over runs and the epochs after the first 100 s (converged)."""
+        """RMS heading error (rad) over runs and the epochs after the first 100 s (converged).
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        float
+            The RMS (rad).
+        """
         late = self.t > 100.0
         return float(np.sqrt(np.mean(self.heading_err[key][:, late] ** 2)))
 
     def outage_drift(self, key) -> float:
-        """Largest horizontal position error (m) during the outage, RMS over runs."""
+        """Largest horizontal position error (m) during the outage, RMS over runs.
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        float
+            The drift (m).
+        """
         d = np.hypot(*np.moveaxis(self.pos_err[key][:, self._during()], -1, 0)).max(axis=1)
         return float(np.sqrt(np.mean(d**2)))
 
     def mean_nees(self, key) -> float:
-        """Diagonal NEES of the navigation states, averaged over runs and epochs (1 if honest)."""
+        """Diagonal NEES of the navigation states, averaged over runs and epochs (1 if honest).
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        float
+            The mean NEES.
+        """
         return float(np.mean(self.nav_nees[key]))
 
     def run_inside_3sigma(self, key) -> dict:
-        """Per run (runs,): fraction of epochs inside +-3 sigma, heading and horizontal position (both axes)."""
+        """Per run: fraction of epochs inside +-3 sigma, heading and horizontal position (both axes).
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            "heading" and "position", each (runs,).
+        """
         h = np.abs(self.heading_err[key]) <= 3 * self.heading_sigma[key]
         p = np.all(np.abs(self.pos_err[key]) <= 3 * self.pos_sigma[key], axis=-1)
         return {"heading": h.mean(axis=1), "position": p.mean(axis=1)}
 
     def run_outage_drift(self, key) -> np.ndarray:
-        """Per run (runs,): largest horizontal position error (m) during the outage."""
+        """Per run: largest horizontal position error (m) during the outage.
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        numpy.ndarray
+            (runs,) drifts (m).
+        """
         return np.hypot(*np.moveaxis(self.pos_err[key][:, self._during()], -1, 0)).max(axis=1)
 
     def run_nees(self, key) -> np.ndarray:
-        """Per run (runs,): diagonal NEES of the 9 navigation states averaged over the epochs."""
+        """Per run: diagonal NEES of the 9 navigation states averaged over the epochs.
+
+        Parameters
+        ----------
+        key : (str, str)
+            (truth, model).
+
+        Returns
+        -------
+        numpy.ndarray
+            (runs,) NEES.
+        """
         return np.mean(self.nav_nees[key], axis=1)
 
     def table(self) -> str:
+        """One row per (truth, model): RMS heading, outage drift, fractions inside 3 sigma, NEES.
+
+        Returns
+        -------
+        str
+            The table.
+        """
         lines = [f"{'truth':>9} {'model':>9} {'RMS psi (arcmin)':>17} {'outage drift (m)':>17} "
                  f"{'in 3sig: psi':>13} {'pos':>6} {'NEES':>7}"]
         for tr in TRUTHS:
@@ -117,6 +220,13 @@ class GyroModelNavStudy:
         return "\n".join(lines)
 
     def summary(self) -> str:
+        """The gyro error, the outage and :meth:`table`.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return (f"gyro error sigma {self.sigma_deg_h} deg/h, tau {self.tc_s:.0f} s, outage {self.outage[0]:.0f}-"
                 f"{self.outage[1]:.0f} s\n" + self.table())
 
@@ -133,15 +243,44 @@ def gyro_model_navigation_study(n_runs: int = 1, *, sigma_deg_h: float = 0.5, tc
                                 outage=(420.0, 510.0), fs: float = 20.0, lat: float = 34.0 * DEG,
                                 arw_deg_sqrt_h: float = 0.02, accel_bias_ug: float = 100.0,
                                 rng=0, seeds=None) -> GyroModelNavStudy:
-    """Simulate a drive (:func:`drive_segments`) with a gyro whose error is either a random constant
-    (per axis N(0, sigma^2), held) or a first-order Markov process (sigma, tau = ``tc_s``), GNSS
-    position and velocity at 1 Hz with an ``outage`` (s), and integrate each record with both filter
-    models. The initial attitude is off by [20", -20", 3'] and covered by the filter's prior.
+    """Both gyro truths through both filter models in loosely coupled INS/GNSS navigation (Book §3.4).
 
-    ``seeds`` (optional, e.g. :func:`fogbook.book.claims.seed_set`): one seed per run; run k draws its
-    GNSS noise, constant biases and IMU noise from ``seeds[k]`` alone, exactly as the one-run study with
-    ``rng=seeds[k]`` does, and all runs go through the filters together
-    (:func:`fogbook.integration.loosely_coupled_batch`); ``n_runs`` and ``rng`` are then not used."""
+    Simulate a drive (:func:`drive_segments`) with a gyro whose error is either a random constant (per axis
+    N(0, sigma^2), held) or a first-order Markov process (sigma, tau = ``tc_s``), GNSS position and velocity at
+    1 Hz with an ``outage``, and integrate each record with both filter models. The initial attitude is off by
+    [20", -20", 3'] and covered by the filter's prior.
+
+    Parameters
+    ----------
+    n_runs : int
+        Runs (without ``seeds``).
+    sigma_deg_h : float
+        The gyro error's sigma (deg/h).
+    tc_s : float
+        The Markov correlation time (s).
+    outage : (float, float)
+        GNSS outage (start, end) (s).
+    fs : float
+        IMU rate (Hz).
+    lat : float
+        Latitude (rad).
+    arw_deg_sqrt_h : float
+        Gyro ARW (deg/sqrt(h)).
+    accel_bias_ug : float
+        Accelerometer bias sigma (ug).
+    rng : numpy.random.Generator or int
+        Source of the draws without ``seeds``.
+    seeds : sequence of int, optional
+        One seed per run (e.g. :func:`fogbook.book.claims.seed_set`): run k draws its GNSS noise, constant
+        biases and IMU noise from ``seeds[k]`` alone, exactly as the one-run study with ``rng=seeds[k]`` does,
+        and all runs go through the filters together (:func:`fogbook.integration.loosely_coupled_batch`);
+        ``n_runs`` and ``rng`` are then not used.
+
+    Returns
+    -------
+    GyroModelNavStudy
+        Errors, sigmas and NEES per (truth, model).
+    """
     if seeds is not None:
         return _navigation_ensemble(check_seeds(seeds), sigma_deg_h=sigma_deg_h, tc_s=tc_s, outage=outage, fs=fs,
                                     lat=lat, arw_deg_sqrt_h=arw_deg_sqrt_h, accel_bias_ug=accel_bias_ug)

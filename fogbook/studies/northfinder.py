@@ -61,11 +61,24 @@ __all__ = ["NorthFinderRun", "MonteCarloResult", "simulate", "monte_carlo", "err
 class NorthFinderRun:
     """One simulated north-finding run.
 
-    heading_true, heading, error (rad; error wrapped to (-pi, pi]; heading_true is the body yaw at position 0,
-    the requested heading unless the base is tilted or turning); positions (P,) table angles (rad);
-    rates (P, K) dwell-mean gyro readings (rad/s); accel (P, 2) dwell-mean [f_x, f_y] (m/s^2);
-    windows (P, 2) sample indices of the data used; record : the raw :class:`fogbook.sim.ImuData`;
-    truth : the :class:`fogbook.sim.MotionTruth`; total_time (s).
+    Attributes
+    ----------
+    heading_true : float
+        The body yaw at position 0 (rad): the requested heading unless the base is tilted or turning.
+    heading : float
+        The estimated heading (rad).
+    error : float
+        heading - heading_true, wrapped to (-pi, pi] (rad).
+    positions : (P,) table angles (rad).
+    rates : (P, K) dwell-mean gyro readings (rad/s).
+    accel : (P, 2) dwell-mean [f_x, f_y] (m/s^2).
+    windows : (P, 2) sample indices of the data used.
+    record : fogbook.sim.ImuData
+        The raw record.
+    truth : fogbook.sim.MotionTruth
+        The exact motion.
+    total_time : float
+        Length of the run (s).
     """
 
     heading_true: float
@@ -80,6 +93,13 @@ class NorthFinderRun:
     total_time: float
 
     def summary(self) -> str:
+        """One line: positions, gyros, time, the heading, the true heading and the error.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"{self.positions.size}-position run, {self.rates.shape[1]} gyro(s), {self.total_time:.0f} s: heading "
                 f"{math.degrees(self.heading):.4f} deg (true {math.degrees(self.heading_true):.4f}), error "
                 f"{from_si(self.error, 'arcsec'):.1f} arcsec")
@@ -89,9 +109,14 @@ class NorthFinderRun:
 class MonteCarloResult:
     """Monte Carlo heading errors (rad) of ``n_runs`` runs and the closed-form budget of the same scheme.
 
-    ``errors`` (n_runs,) plain dwell means; ``errors_kf`` (n_runs,) with the 12-state filter's means
-    (None unless asked); ``mean``/``std`` of ``errors``; ``budget`` a NorthFinderBudget; ``seeds`` the seed
-    of each run when they were given (``seeds=``), else None.
+    Attributes
+    ----------
+    errors : (n_runs,) errors of the plain dwell means (rad).
+    errors_kf : (n_runs,) errors with the 12-state filter's means (rad), or None unless asked.
+    budget : fogbook.northfinder.NorthFinderBudget
+        The closed-form budget.
+    seeds : tuple of int or None
+        The seed of each run when they were given (``seeds=``), else None.
     """
 
     errors: np.ndarray
@@ -101,13 +126,22 @@ class MonteCarloResult:
 
     @property
     def mean(self) -> float:
+        """Mean of :attr:`errors` (rad)."""
         return float(np.mean(self.errors))
 
     @property
     def std(self) -> float:
+        """Sample standard deviation of :attr:`errors` (rad)."""
         return float(np.std(self.errors, ddof=1))
 
     def summary(self) -> str:
+        """Runs, mean and spread of the errors against the budget's total (and the filter's spread, when run).
+
+        Returns
+        -------
+        str
+            The line.
+        """
         s = (f"{self.errors.size} runs: mean {from_si(self.mean, 'arcsec'):.2f}, std {from_si(self.std, 'arcsec'):.2f} "
              f"arcsec; budget total {from_si(float(np.atleast_1d(self.budget.total)[0]), 'arcsec'):.2f} arcsec")
         if self.errors_kf is not None:
@@ -116,7 +150,25 @@ class MonteCarloResult:
 
 
 def gyro_specs(gyro, n_gyros: int) -> tuple[FogSpec, FogSpec, FogSpec]:
-    """IMU triad for the north finder: two gyros on body x, y; one gyro on the forward (y) axis; ideal others."""
+    """IMU triad for the north finder: two gyros on body x, y; one gyro on the forward (y) axis; ideal others.
+
+    Parameters
+    ----------
+    gyro : fogbook.sim.FogSpec or sequence of FogSpec
+        One spec for every gyro, or ``n_gyros`` of them.
+    n_gyros : int
+        1 or 2.
+
+    Returns
+    -------
+    tuple of fogbook.sim.FogSpec
+        The x, y, z specs.
+
+    Raises
+    ------
+    TypeError
+        If ``gyro`` is neither a FogSpec nor ``n_gyros`` of them.
+    """
     n_gyros = check_int(n_gyros, "n_gyros", minimum=1)
     nf.axis_angles(n_gyros)
     specs = [gyro] * n_gyros if isinstance(gyro, FogSpec) else list(gyro)
@@ -226,6 +278,23 @@ def simulate(scheme, heading: float, gyro, accel, dwell: float, latitude: float,
         estimator (and the rotation of base-fixed accelerometer readings) uses the nominal positions
     tilt_correction : estimate the table-axis tilt from the accelerometer means and remove its second-order
         index error (:func:`fogbook.northfinder.fit_positions`; needs ``level=True``)
+
+    settle : float
+        Seconds of settling after each move before the dwell's data.
+    fs : float
+        IMU rate (Hz).
+    pitch, roll : float
+        Table-top tilt (rad).
+
+    Returns
+    -------
+    NorthFinderRun
+        The run with its estimate and error.
+
+    Raises
+    ------
+    ValueError
+        If ``tilt_correction`` is asked without ``level``.
     """
     lat = nf.check_latitude(latitude)
     positions = _positions(scheme, n_positions, start)
@@ -264,6 +333,36 @@ def errors_from_specs(gyro, accel, n_gyros: int = 2, gyro_mounting=None, *, magn
     :func:`simulate`) pass through; the magnetic term is :func:`magnetic_rate_en`. The table errors
     (``index_error``, ``index_noise``, ``table_tilt`` = (base_pitch, base_roll)) and the estimator's
     ``levelled`` / ``tilt_corrected`` pass through to :class:`fogbook.northfinder.NorthFinderErrors`.
+
+    Parameters
+    ----------
+    gyro : fogbook.sim.FogSpec or sequence of FogSpec
+        Every gyro's spec, or one per gyro.
+    accel : fogbook.sim.AccelSpec or sequence of AccelSpec
+        Both accelerometers' spec, or one each (x, y).
+    n_gyros : int
+        1 (the forward gyro) or 2.
+    gyro_mounting : (3, 3) array_like, optional
+        Gyro misalignment matrix M (:func:`fogbook.sim.misalignment_matrix`).
+    magnetic_field_mT : (3,) array_like, optional
+        Field [E, N, U] (mT) fixed in the navigation frame.
+    base_rate_en : (2,) array_like
+        Horizontal angular rate of the base [east, north] (rad/s).
+    accel_on_table : bool
+        The accelerometers turn with the table (else they sit on the base).
+    index_error : float or (P,) array_like
+        Deterministic table index error (rad).
+    index_noise : float
+        1 sigma of independent random index errors (rad).
+    table_tilt : (2,) array_like
+        (base_pitch, base_roll) of the table axis (rad).
+    levelled, tilt_corrected : bool
+        Whether the estimator levels with the accelerometers and removes the table tilt.
+
+    Returns
+    -------
+    fogbook.northfinder.NorthFinderErrors
+        The error sources in SI.
     """
     triad = gyro_specs(gyro, n_gyros)
     g = [triad[c] for c in _columns(n_gyros)]
@@ -309,6 +408,25 @@ def magnetic_rate_en(gyro, n_gyros: int, magnetic_field_mT) -> np.ndarray:
     radial sensitivity is usually the larger, so a model with the axial term alone understates the
     magnetic north-finding error. Identical coils mounted 90 deg apart on the table give x-gyro k_1 =
     -y-gyro k_2, the representable case.
+
+    Parameters
+    ----------
+    gyro : fogbook.sim.FogSpec or sequence of FogSpec
+        The gyros' specs (their magnetic sensitivities).
+    n_gyros : int
+        1 (the forward gyro) or 2.
+    magnetic_field_mT : (3,) array_like
+        Field [E, N, U] (mT) fixed in the navigation frame.
+
+    Returns
+    -------
+    numpy.ndarray
+        (2,) v = (v_E, v_N) (rad/s).
+
+    Raises
+    ------
+    ValueError
+        If two gyros' sensitivities give different horizontal rates.
     """
     triad = gyro_specs(gyro, n_gyros)
     b = as_array(magnetic_field_mT, "magnetic_field_mT", ndim=1, shape=(3,))
@@ -364,9 +482,30 @@ def calibrate_models(gyro, accel, latitude: float, duration: float, fs: float, r
                      n_gyros: int = 2) -> tuple[ArNoiseModel, ...]:
     """Online AR(2) models of the static outputs of the gyros and both accelerometers (Book §7.4.1).
 
-    A static record of ``duration`` s at ``fs`` Hz through :class:`fogbook.sim.Imu`; each sensor output
-    identified with :func:`fogbook.northfinder.online_ar2_model` (recursive least squares). Order: gyros,
-    then accelerometers x, y.
+    A static record through :class:`fogbook.sim.Imu`; each sensor output identified with
+    :func:`fogbook.northfinder.online_ar2_model` (recursive least squares).
+
+    Parameters
+    ----------
+    gyro : fogbook.sim.FogSpec or sequence of FogSpec
+        The gyros.
+    accel : fogbook.sim.AccelSpec or sequence of AccelSpec
+        The accelerometers.
+    latitude : float
+        Latitude (rad).
+    duration : float
+        Length of the static record (s).
+    fs : float
+        Sampling rate (Hz).
+    rng : numpy.random.Generator or int, optional
+        Source of the noise.
+    n_gyros : int
+        1 or 2.
+
+    Returns
+    -------
+    tuple of fogbook.northfinder.ArNoiseModel
+        Gyros first, then accelerometers x, y.
     """
     lat = nf.check_latitude(latitude)
     truth = static(duration, fs, lat)
@@ -394,6 +533,32 @@ def monte_carlo(scheme, heading: float, gyro, accel, dwell: float, latitude: flo
     the table. ``seeds`` (optional): one seed per run, run k drawing its noise from ``seeds[k]`` alone
     (e.g. :func:`fogbook.book.claims.seed_set`, so that each run's error can enter an ensemble); ``rng`` is
     then not used and ``n_runs`` may be None (when given it must equal ``len(seeds)``).
+
+    Parameters
+    ----------
+    scheme : str or array_like
+        "two", "four", "multi" or an array of table positions (rad), as in :func:`simulate`.
+    heading, gyro, accel, dwell, latitude, n_gyros, n_positions, start, slew, settle, fs, pitch, roll, gyro_mounting, accel_mounting, level, hint, base_pitch, base_roll, base_rate_en, magnetic_field_mT, accel_on_table, index_error, tilt_correction : as in :func:`simulate`
+        The same truth and installation for every run.
+    n_runs : int or None
+        Number of runs (None with ``seeds``).
+    rng : numpy.random.Generator or int, optional
+        Source of every run's noise without ``seeds``.
+    models : sequence, optional
+        AR(2) models of the sensors (:func:`calibrate_models`): also solve with the 12-state filter.
+    seeds : sequence of int, optional
+        One seed per run (see above).
+
+    Returns
+    -------
+    MonteCarloResult
+        The errors and the budget.
+
+    Raises
+    ------
+    ValueError
+        If ``models`` are given with the accelerometers off the table, or ``tilt_correction`` without
+        ``level``.
     """
     lat = nf.check_latitude(latitude)
     n_runs, gens, seeds = run_generators(rng, n_runs, seeds, what="monte_carlo")

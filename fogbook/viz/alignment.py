@@ -50,7 +50,20 @@ _LATITUDE = 34.0 * DEG    # of the explorer's swaying base
 
 
 def fig_instantaneous(t, err):
-    """Attitude error of the instantaneous (short-window) analytic alignment against time (Book §3.1.2)."""
+    """Attitude error of the instantaneous (short-window) analytic alignment against time (Book §3.1.2).
+
+    Parameters
+    ----------
+    t : array_like
+        Times (s).
+    err : (n, 3) array_like
+        Attitude errors [phi_E, phi_N, phi_U] (rad).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(2, 1, figsize=(8, 5), sharex=True)
     a = from_si(np.asarray(err), "arcsec")
     axes[0].plot(t, a[:, 0], label="φ_E")
@@ -64,7 +77,18 @@ def fig_instantaneous(t, err):
 
 
 def fig_sway_windows(s):
-    """RMS attitude error of each coarse method against the window length (SwayStudy, Book §3.1.4)."""
+    """RMS attitude error of each coarse method against the window length (Book §3.1.4).
+
+    Parameters
+    ----------
+    s : fogbook.studies.alignment.SwayStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(1, 2, figsize=(10, 3.8))
     rms = from_si(s.rms(), "arcsec")
     for i, m in enumerate(s.methods):
@@ -81,10 +105,23 @@ def fig_sway_windows(s):
 
 
 def fig_settling_step(s):
-    """Someone gets in (StepStudy, Book §3.1.2/§3.1.4): left, the 1-s instantaneous level error through the
-    step; middle, the heading error of each method against T with -Delta_E/(T W cos L) and its full form;
-    right, the level error the step adds to each method with the static mean's lag (t_mid/T)|Delta_h|
-    (log axes: values below 0.1 arcsec heading / 0.01 arcsec level are drawn at that floor)."""
+    """Someone gets in (Book §3.1.2/§3.1.4): the level and heading errors a step adds to each method.
+
+    Left, the 1-s instantaneous level error through the step; middle, the heading error of each method
+    against T with -Delta_E/(T W cos L) and its full form; right, the level error the step adds to each method
+    with the static mean's lag (t_mid/T) ``|Delta_h|`` (log axes: values below 0.1 arcsec heading / 0.01
+    arcsec level are drawn at that floor).
+
+    Parameters
+    ----------
+    s : fogbook.studies.alignment.StepStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(1, 3, figsize=(13, 3.8))
     t0, dur = s.step[0], s.step[1]
     near = (s.t_inst > t0 - 20.0) & (s.t_inst < t0 + dur + 20.0)
@@ -113,8 +150,22 @@ def fig_settling_step(s):
 
 
 def fig_gyro_model_navigation(s, run: int = 0):
-    """Markov gyro truth integrated with both filter models (GyroModelNavStudy, Book §3.4): heading error and
-    horizontal position error of run ``run`` with each filter's ±3σ; the GNSS outage shaded."""
+    """Markov gyro truth integrated with both filter models (Book §3.4).
+
+    Heading error and horizontal position error of run ``run`` with each filter's ±3σ; the GNSS outage shaded.
+
+    Parameters
+    ----------
+    s : fogbook.studies.integration.GyroModelNavStudy
+        The study.
+    run : int
+        Which run to draw.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(2, 2, figsize=(11, 6), sharex=True)
     for j, m in enumerate(integration_study.MODELS):
         key = ("markov", m)
@@ -139,7 +190,18 @@ def fig_gyro_model_navigation(s, run: int = 0):
 
 
 def fig_sampling(s):
-    """Inertial-frame alignment error against the sampling interval, per coning order (Book §5.4)."""
+    """Inertial-frame alignment error against the sampling interval, per coning order (Book §5.4).
+
+    Parameters
+    ----------
+    s : fogbook.studies.alignment.SamplingStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(6, 4))
     for j, n in enumerate(s.n_samples):
         ax.plot(1.0 / s.fs, from_si(s.errors[:, j], "arcsec"), "o-", label=f"{n}-sample (slope {s.orders()[j]:.2f})")
@@ -151,7 +213,18 @@ def fig_sampling(s):
 
 
 def fig_fine_alignment(f):
-    """True attitude error and the filter's 1σ during fine alignment, with the predicted limits (FineStudy)."""
+    """True attitude error and the filter's 1σ during fine alignment, with the predicted limits.
+
+    Parameters
+    ----------
+    f : fogbook.studies.alignment.FineStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(3, 1, figsize=(8, 7), sharex=True)
     err = from_si(f.err, "arcsec")
     sig = from_si(f.result.fine.sigma[:, :3], "arcsec")
@@ -171,7 +244,18 @@ def fig_fine_alignment(f):
 
 
 def fig_method_histories(results: dict):
-    """Pitch, roll and yaw against time for each alignment method (RealAlignment.results)."""
+    """Pitch, roll and yaw against time for each alignment method.
+
+    Parameters
+    ----------
+    results : dict
+        Method → its alignment result (``RealAlignment.results``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(3, 1, figsize=(8, 7), sharex=True)
     for name, r in results.items():
         if isinstance(r, al.SelfAlignResult):
@@ -193,7 +277,20 @@ def fig_method_histories(results: dict):
 
 
 def fig_free_inertial(nav, t_align: float):
-    """Free-inertial velocity and position drift of a navigation after alignment (NavResult)."""
+    """Free-inertial velocity and position drift of a navigation after alignment.
+
+    Parameters
+    ----------
+    nav : fogbook.strapdown.NavResult
+        The navigation.
+    t_align : float
+        When the alignment ended (s).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(2, 1, figsize=(8, 5.5), sharex=True)
     axes[0].plot(nav.t, nav.vel_n[:, 0], label="v_E")
     axes[0].plot(nav.t, nav.vel_n[:, 1], label="v_N")
@@ -210,7 +307,13 @@ def fig_free_inertial(nav, t_align: float):
 
 
 def fig_self_align_flow():
-    """Software flow of the self-aligning INS (Book §5.5.2) as a block diagram."""
+    """Software flow of the self-aligning INS (Book §5.5.2) as a block diagram.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(9, 3.2))
     ax.set_axis_off()
     boxes = [("IMU increments\nΔθ, Δv (100 Hz)", 0.02), ("coarse: inertial frame\nC_b^ib0 (coning) · V fit", 0.22),
@@ -229,7 +332,20 @@ def fig_self_align_flow():
 
 
 def fig_gravity_cone(lat: float = 34.0 * DEG, hours: float = 24.0):
-    """Gravity's apparent motion in the inertial frame i_n0 over a day: a cone about the Earth axis (Book §5.2.1)."""
+    """Gravity's apparent motion in the inertial frame i_n0 over a day: a cone about the Earth axis (Book §5.2.1).
+
+    Parameters
+    ----------
+    lat : float
+        Latitude (rad).
+    hours : float
+        Time span (h).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(5, 5), subplot_kw={"projection": "3d"})
     t = np.linspace(0, hours * 3600.0, 200)
     C_n_in0 = dcm_from_rotvec(t[:, None] * earth_rate_n(lat))
@@ -245,7 +361,17 @@ def fig_gravity_cone(lat: float = 34.0 * DEG, hours: float = 24.0):
 # ----------------------------------------------------------------------------------------- explorer
 @dataclass(frozen=True)
 class ExplorerResult:
-    """Attitude errors (rad, [phi_E, phi_N, phi_U]) after ``align_time`` s for each method."""
+    """Attitude errors after ``align_time_s`` for each method.
+
+    Attributes
+    ----------
+    amplitude_deg : float
+        Sway amplitude (deg).
+    align_time_s : float
+        Alignment time (s).
+    errors : dict
+        Method → [phi_E, phi_N, phi_U] (rad).
+    """
 
     amplitude_deg: float
     align_time_s: float
@@ -266,6 +392,13 @@ class AlignmentExplorer(Explorer):
     aligned once (history every 10 s, the sway method every 30 s; :meth:`warm_up` does all 21 slider
     positions before the widget shows), so an alignment-time move reads the history, and the sway
     method aligns the record's first T s once for times between its points.
+
+    Parameters
+    ----------
+    fs : float
+        IMU rate (Hz).
+    seed : int
+        Seed of the simulated records.
     """
 
     figsize = (9.0, 3.6)
@@ -352,6 +485,20 @@ class AlignmentExplorer(Explorer):
             self._final(amp.value, int(round(t * self.fs)))
 
     def update(self, *, amplitude_deg: float, align_time_s: float) -> ExplorerResult:
+        """Move the heading curves' marker and the bars to the amplitude and alignment time.
+
+        Parameters
+        ----------
+        amplitude_deg : float
+            Sway amplitude (deg), 0 to 10.
+        align_time_s : float
+            Alignment time (s), 30 to the record's length.
+
+        Returns
+        -------
+        ExplorerResult
+            Each method's final errors.
+        """
         check_in_range(amplitude_deg, "amplitude_deg", 0.0, 10.0)
         check_in_range(align_time_s, "align_time_s", 30.0, self.max_time)
         _, _, runs = self._runs(amplitude_deg)
@@ -375,8 +522,20 @@ class AlignmentExplorer(Explorer):
 
 
 def fig_moving_base_coarse(s):
-    """RMS heading error of each coarse variant against the window on the 6-DOF moored ship
-    (CoarseMotionStudy, Book §5.4.1): the book's velocity vectors against the robust ones."""
+    """RMS heading error of each coarse variant against the window on the 6-DOF moored ship (Book §5.4.1).
+
+    The book's velocity vectors against the robust ones.
+
+    Parameters
+    ----------
+    s : fogbook.studies.alignment.CoarseMotionStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(7.5, 4.5))
     r = from_si(s.rms_heading(), "arcsec")
     for i, name in enumerate(s.variants):
@@ -390,7 +549,18 @@ def fig_moving_base_coarse(s):
 
 
 def fig_moving_base_ensemble(ensembles: dict):
-    """Final heading error of each run against the filter's own ±3σ (dict label -> MovingBaseEnsemble)."""
+    """Final heading error of each run against the filter's own ±3σ.
+
+    Parameters
+    ----------
+    ensembles : dict
+        Label → :class:`fogbook.studies.alignment.MovingBaseEnsemble`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(1, len(ensembles), figsize=(3.6 * len(ensembles), 4), sharey=False, squeeze=False)
     for ax, (label, e) in zip(axes[0], ensembles.items()):
         err, sig = from_si(e.err[:, 2], "arcsec"), from_si(e.sigma[:, 2], "arcsec")
@@ -406,8 +576,20 @@ def fig_moving_base_ensemble(ensembles: dict):
 
 
 def fig_hand_over(s):
-    """Free-inertial position error after self-alignment: the ensemble's RMS against the phi-angle model's
-    prediction from the alignment covariance, with and without its cross terms (HandOverStudy, Book §5.5)."""
+    """Free-inertial position error after self-alignment against the phi-angle model's prediction (Book §5.5).
+
+    The ensemble's RMS against the prediction from the alignment covariance, with and without its cross terms.
+
+    Parameters
+    ----------
+    s : fogbook.studies.alignment.HandOverStudy
+        The study.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(1, 2, figsize=(10, 4), sharey=True)
     t = s.t / 60.0
     for i, (ax, name) in enumerate(zip(axes, ("east", "north"))):

@@ -49,11 +49,39 @@ def plot_allan(result: AllanResult, fit: NoiseFit | None = None, *, ax=None, uni
                show_book: bool = False, label: str = "Allan deviation"):
     """Log-log Allan deviation with its confidence band, the fitted terms and the total model.
 
-    The deviation is shown in deg/h (gyro) or ug (accelerometer) when ``result`` carries
-    its unit, or in the display ``unit`` asked for (e.g. "deg/h"; a result without a unit is
-    then taken to be in SI, rad/s or m/s^2); ``unit_scale`` divides every plotted value
-    instead (e.g. ``fogbook.units.DEG_PER_H``). The fitted model is drawn
-    over the tau range it was fitted on (solid) and, faintly, beyond it.
+    The fitted model is drawn over the tau range it was fitted on (solid) and, faintly, beyond it.
+
+    Parameters
+    ----------
+    result : fogbook.allan.AllanResult
+        The Allan curve.
+    fit : fogbook.allan.NoiseFit, optional
+        Fitted noise terms to overlay.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw into; default a new figure's.
+    unit : str, optional
+        Display unit (e.g. "deg/h"); a result without a unit is then taken to be in SI. Default: deg/h for a
+        gyro, ug for an accelerometer, when ``result`` carries its unit.
+    unit_scale : float, optional
+        Divides every plotted value instead (e.g. ``fogbook.units.DEG_PER_H``).
+    unit_label : str
+        Label of the y axis unit with ``unit_scale``.
+    show_ci : bool
+        Draw the confidence band.
+    show_book : bool
+        Draw the book's relative error bounds 1/sqrt(2 (N/n - 1)) (§1.2.3) dotted.
+    label : str
+        Legend label of the curve.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure of ``ax`` (or the new one).
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not an AllanResult.
     """
     if not isinstance(result, AllanResult):
         raise TypeError(f"result must be an AllanResult, got {type(result).__name__}")
@@ -90,7 +118,25 @@ def plot_allan(result: AllanResult, fit: NoiseFit | None = None, *, ax=None, uni
 
 
 def plot_noise_report(report: ImuNoiseReport, *, show_fit: bool = True):
-    """One panel per quantity (gyros, accelerometers): every axis's curve, band and fitted model."""
+    """One panel per quantity (gyros, accelerometers): every axis's curve, band and fitted model.
+
+    Parameters
+    ----------
+    report : fogbook.allan.ImuNoiseReport
+        The noise report.
+    show_fit : bool
+        Draw the fitted models.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``report`` is not an ImuNoiseReport.
+    """
     if not isinstance(report, ImuNoiseReport):
         raise TypeError(f"report must be an ImuNoiseReport, got {type(report).__name__}")
     groups = {}
@@ -130,10 +176,19 @@ class AllanExplorer(Explorer):
 
     Parameters
     ----------
-    rate : (n,) record.
-    fs : its sampling rate (Hz).
-    unit : unit of ``rate`` (plotted in deg/h for a gyro, ug for an accelerometer).
-    max_sample_time : upper end of the sample-time slider (default: record length / 50).
+    rate : (n,) array_like
+        The record.
+    fs : float
+        Its sampling rate (Hz).
+    unit : str
+        Unit of ``rate`` (plotted in deg/h for a gyro, ug for an accelerometer).
+    max_sample_time : float, optional
+        Upper end of the sample-time slider (default: record length / 50).
+
+    Raises
+    ------
+    ValueError
+        If ``max_sample_time`` does not exceed one sample interval 1/fs.
     """
 
     figsize = (8.0, 3.6)
@@ -183,7 +238,25 @@ class AllanExplorer(Explorer):
         self._title = fig.suptitle(" ", fontsize=9)   # a figure text: blitted like the lines
 
     def update(self, *, sample_time: float, length_fraction: float) -> AllanResult:
-        """Recompute for the averaged, truncated record and move the lines; returns the new result."""
+        """Recompute for the averaged, truncated record and move the lines.
+
+        Parameters
+        ----------
+        sample_time : float
+            Seconds per averaged sample.
+        length_fraction : float
+            Fraction of the record kept (from its start).
+
+        Returns
+        -------
+        fogbook.allan.AllanResult
+            The new Allan curve.
+
+        Raises
+        ------
+        ValueError
+            If fewer than 3 samples remain.
+        """
         sample_time = check_positive(sample_time, "sample_time")
         length_fraction = check_in_range(length_fraction, "length_fraction", 0.0, 1.0)
         k = max(int(round(sample_time * self.fs)), 1)
@@ -200,17 +273,51 @@ class AllanExplorer(Explorer):
         return res
 
     def describe(self, result: AllanResult) -> str:
-        """The title's line (sample time, record length, number of taus): the live widget shows it as text."""
+        """The title's line (sample time, record length, number of taus): the live widget shows it as text.
+
+        Parameters
+        ----------
+        result : fogbook.allan.AllanResult
+            What :meth:`update` returned.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return self._title.get_text()
 
     def caption_artists(self) -> list:
         return [self._title]
 
     def dynamic_artists(self) -> list:
-        """The axis limits are fixed in build(): every frame is blitted."""
+        """The axis limits are fixed in build(): every frame is blitted.
+
+        Returns
+        -------
+        list
+            The curve, its confidence limits and the title.
+        """
         return [self._adev, self._low, self._high, self._title]
 
 
 def allan_explorer(rate, fs: float, *, unit: str = "rad/s", max_sample_time: float | None = None) -> AllanExplorer:
-    """Build an :class:`AllanExplorer`; ``.widget()`` gives the sliders and the figure."""
+    """Build an :class:`AllanExplorer`; ``.widget()`` gives the sliders and the figure.
+
+    Parameters
+    ----------
+    rate : (n,) array_like
+        The record.
+    fs : float
+        Its sampling rate (Hz).
+    unit : str
+        Unit of ``rate``.
+    max_sample_time : float, optional
+        Upper end of the sample-time slider.
+
+    Returns
+    -------
+    AllanExplorer
+        The explorer.
+    """
     return AllanExplorer(rate, fs, unit=unit, max_sample_time=max_sample_time)

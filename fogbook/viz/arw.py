@@ -42,7 +42,24 @@ def _shown(quantity: str, values: np.ndarray) -> np.ndarray:
 
 
 def covariance_sigma(arw: float, latitude: float, duration: float, step: float) -> StaticErrorSigma:
-    """The four static errors from :func:`fogbook.ins_errors.static_covariance` (Van Loan + propagation)."""
+    """The four static errors from :func:`fogbook.ins_errors.static_covariance` (Van Loan + propagation).
+
+    Parameters
+    ----------
+    arw : float
+        ARW coefficient N (rad/sqrt(s)).
+    latitude : float
+        Latitude (rad).
+    duration : float
+        Length of the static run (s).
+    step : float
+        Propagation step (s).
+
+    Returns
+    -------
+    fogbook.arw.StaticErrorSigma
+        Tilt, heading, velocity and position sigmas against time.
+    """
     t, P = static_covariance(latitude, np.eye(3), ImuErrorSpec(arw=check_positive(arw, "arw")), duration, step)
     idx = {name: STATE.index(name) for name in ("phi_E", "phi_N", "phi_U", "dv_E", "dv_N", "dlat", "dlon")}
     R_M, R_N = (float(r) for r in radii(latitude))
@@ -57,7 +74,24 @@ def covariance_sigma(arw: float, latitude: float, duration: float, step: float) 
 
 
 def angle_walk_figure(t, walks, arw: float, *, n_show: int = 30):
-    """Random angle walks (arcmin) against time (min) with the +-N sqrt(t) and +-2 sigma envelopes."""
+    """Random angle walks (arcmin) against time (min) with the +-N sqrt(t) and +-2 sigma envelopes.
+
+    Parameters
+    ----------
+    t : (n,) array_like
+        Times (s).
+    walks : (runs, n) array_like
+        Integrated angle of each run (rad).
+    arw : float
+        ARW coefficient N (rad/sqrt(s)).
+    n_show : int
+        Walks drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     t = np.asarray(t, float)
     walks = np.asarray(walks, float)
     fig, ax = new_figure(figsize=(7.0, 3.6))
@@ -75,7 +109,22 @@ def angle_walk_figure(t, walks, arw: float, *, n_show: int = 30):
 
 
 def arw_vs_bias_figure(arw: float, bias: float, t_max: float = 36000.0):
-    """Angle error N sqrt(t) against eps t (log-log, arcsec) with the crossover time (Book §2.4)."""
+    """Angle error N sqrt(t) against eps t (log-log, arcsec) with the crossover time (Book §2.4).
+
+    Parameters
+    ----------
+    arw : float
+        ARW coefficient N (rad/sqrt(s)).
+    bias : float
+        Bias drift eps (rad/s).
+    t_max : float
+        End of the time axis (s).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     t = np.logspace(-1, np.log10(check_positive(t_max, "t_max")), 300)
     tc = arw_bias_crossover(arw, bias)
     fig, ax = new_figure(figsize=(6.0, 3.8))
@@ -93,7 +142,21 @@ def static_error_figure(arw: float, latitude: float, t_max: float = 86400.0, *, 
                         monte_carlo=None):
     """The four static errors (Book §2.5.3) on log-log axes: exact, Schuler-only and short-time forms.
 
-    ``covariance`` and ``monte_carlo`` (StaticErrorSigma) add markers.
+    Parameters
+    ----------
+    arw : float
+        ARW coefficient N (rad/sqrt(s)).
+    latitude : float
+        Latitude (rad).
+    t_max : float
+        End of the time axis (s).
+    covariance, monte_carlo : fogbook.arw.StaticErrorSigma, optional
+        Covariance-propagation and Monte Carlo sigmas, drawn as markers.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     t = np.logspace(0, np.log10(check_positive(t_max, "t_max")), 120)
     forms = {m: static_error_sigma(arw, t, latitude, model=m) for m in ("earth", "schuler", "short")}
@@ -119,7 +182,20 @@ def static_error_figure(arw: float, latitude: float, t_max: float = 86400.0, *, 
 
 
 def estimator_figure(estimates: dict[str, list[ArwEstimate]], true_arw: float | None = None):
-    """ARW estimates (deg/sqrt(h)) with intervals, grouped by case name (Book §2.2.3)."""
+    """ARW estimates (deg/sqrt(h)) with intervals, grouped by case name (Book §2.2.3).
+
+    Parameters
+    ----------
+    estimates : dict of str to list of fogbook.arw.ArwEstimate
+        Case name → its estimates.
+    true_arw : float, optional
+        The simulated ARW (rad/sqrt(s)), drawn as a line.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(7.0, 3.6))
     for i, (case, ests) in enumerate(estimates.items()):
         for j, e in enumerate(ests):
@@ -137,7 +213,24 @@ def estimator_figure(estimates: dict[str, list[ArwEstimate]], true_arw: float | 
 
 
 def los_jitter_figure(arw: float, track_bandwidths_hz, rate_bandwidth_hz: float, simulated=None):
-    """LOS jitter (urad) against track-loop bandwidth: python-control H2 norm, closed form, simulation."""
+    """LOS jitter (urad) against track-loop bandwidth: python-control H2 norm, closed form, simulation.
+
+    Parameters
+    ----------
+    arw : float
+        ARW coefficient N (rad/sqrt(s)).
+    track_bandwidths_hz : array_like
+        Track-loop bandwidths (Hz) on the x axis.
+    rate_bandwidth_hz : float
+        The rate loop's bandwidth (Hz).
+    simulated : (array_like, array_like), optional
+        Simulated (bandwidths Hz, jitter rad) points.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     bw = np.asarray(track_bandwidths_hz, float)
     sig = np.array([los_jitter(arw, b, rate_bandwidth_hz).sigma for b in bw])
     fig, ax = new_figure(figsize=(6.0, 3.8))
@@ -159,7 +252,17 @@ def los_jitter_figure(arw: float, track_bandwidths_hz, rate_bandwidth_hz: float,
 
 @dataclass(frozen=True)
 class ArwView:
-    """What the ARW explorer shows: N (rad/sqrt(s)), latitude (rad) and the four errors at 1 h and 24 h."""
+    """What the ARW explorer shows.
+
+    Attributes
+    ----------
+    arw : float
+        N (rad/sqrt(s)).
+    latitude : float
+        Latitude (rad).
+    at_1h, at_24h : dict
+        The four errors at 1 h and 24 h: "tilt" (rad), "heading" (rad), "velocity" (m/s), "position" (m).
+    """
 
     arw: float
     latitude: float
@@ -182,6 +285,15 @@ class ArwExplorer(Explorer):
     and scaled. An update therefore only rescales arrays and moves artists. Axis limits move in
     whole decades (log panels) and 1-2-5 steps (walk panel), so most slider frames are drawn by
     blitting the curves onto a cached background (:meth:`draw`).
+
+    Parameters
+    ----------
+    n_walks : int
+        Angle walks simulated (once, for N = 1).
+    walk_minutes : float
+        Length of the walks (min).
+    seed : int
+        Seed of the walks.
     """
 
     figsize = (10.0, 5.6)
@@ -253,6 +365,20 @@ class ArwExplorer(Explorer):
         return self._cache[key]
 
     def update(self, *, arw_deg_sqrt_h: float, latitude_deg: float) -> ArwView:
+        """Rescale the static errors and the walks for N and move the artists.
+
+        Parameters
+        ----------
+        arw_deg_sqrt_h : float
+            ARW coefficient N (deg/sqrt(h)), > 0.
+        latitude_deg : float
+            Latitude (deg), within +-89.
+
+        Returns
+        -------
+        ArwView
+            N, the latitude and the four errors at 1 h and 24 h.
+        """
         check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h")
         check_in_range(latitude_deg, "latitude_deg", -89.0, 89.0)
         arw = to_si(arw_deg_sqrt_h, "deg/sqrt(h)")

@@ -46,9 +46,23 @@ DEFAULT_ALGORITHMS = ("inc-1", "inc-2-opt", "inc-3-opt", "inc-4-opt", "inc-1+pre
 class DriftTable:
     """Drift of each algorithm at one operating point, deg/h (signed; + = over-rotation).
 
-    ``attitude_floor_deg_h`` is the rounding floor of the attitude metric
-    (:func:`fogbook.attitude.drift_floor`); attitude drifts below it are noise, and
-    :attr:`attitude_resolved` marks the ones above it.
+    Attributes
+    ----------
+    algorithms : tuple of str
+        Algorithm names (:data:`fogbook.attitude.ALGORITHMS`).
+    cone_freq_hz : float
+        Coning frequency Ψ (Hz).
+    dt : float
+        Gyro sampling period T (s).
+    half_angle_deg : float
+        Cone half-angle α (deg).
+    coning_deg_h : numpy.ndarray
+        Drift by the coning-term metric, one per algorithm (deg/h).
+    attitude_deg_h : numpy.ndarray
+        Drift by the total-attitude metric, one per algorithm (deg/h).
+    attitude_floor_deg_h : float
+        The rounding floor of the attitude metric (:func:`fogbook.attitude.drift_floor`); attitude drifts below
+        it are noise, and :attr:`attitude_resolved` marks the ones above it.
     """
 
     algorithms: tuple
@@ -76,7 +90,24 @@ class DriftTable:
 
 def drift_table(cone_freq_hz: float, dt: float, half_angle_deg: float,
                 algorithms=DEFAULT_ALGORITHMS) -> DriftTable:
-    """Both drift metrics of ``algorithms`` for coning at ``cone_freq_hz`` sampled every ``dt`` s."""
+    """Both drift metrics of ``algorithms`` for coning at ``cone_freq_hz`` sampled every ``dt`` s.
+
+    Parameters
+    ----------
+    cone_freq_hz : float
+        Coning frequency Ψ (Hz).
+    dt : float
+        Gyro sampling period T (s).
+    half_angle_deg : float
+        Cone half-angle α (deg).
+    algorithms : sequence of str
+        Names from :data:`fogbook.attitude.ALGORITHMS`.
+
+    Returns
+    -------
+    DriftTable
+        The drifts and the attitude metric's rounding floor.
+    """
     psi = check_positive(cone_freq_hz, "cone_freq_hz")
     dt = check_positive(dt, "dt")
     alpha = to_si(check_in_range(half_angle_deg, "half_angle_deg", 0.0, 90.0), "deg")
@@ -116,14 +147,22 @@ def _legend_image(fig, ax, handles, labels):
 class ConingExplorer(Explorer):
     """Figure + update function for the coning-drift sliders (an :class:`Explorer`).
 
-    Parameters
-    ----------
-    algorithms : names from :data:`fogbook.attitude.ALGORITHMS`
-    freq_range_hz : (lo, hi) range of the coning-frequency axis (and of the Ψ slider)
-    points : frequency grid size of the curves
-
     ``update(cone_freq_hz, dt_ms, half_angle_deg)`` returns the :class:`DriftTable` at the
     marker frequency (also kept as :attr:`table`).
+
+    Parameters
+    ----------
+    algorithms : sequence of str
+        Names from :data:`fogbook.attitude.ALGORITHMS`.
+    freq_range_hz : (float, float)
+        (lo, hi) range of the coning-frequency axis (and of the Ψ slider), Hz.
+    points : int
+        Frequency grid size of the curves (>= 10).
+
+    Raises
+    ------
+    ValueError
+        If ``freq_range_hz`` is not increasing.
     """
 
     figsize = (10.0, 3.9)
@@ -151,7 +190,13 @@ class ConingExplorer(Explorer):
         }
 
     def build(self, fig) -> None:
-        """Two log-log panels (coning-term, total-attitude metric), the legend image, the markers."""
+        """Two log-log panels (coning-term, total-attitude metric), the legend image, the markers.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The explorer's figure.
+        """
         fig.set_layout_engine("none")
         # margins through the grid spec (subplots_adjust is refused once a layout engine was set)
         axes = fig.subplots(1, 2, sharey=True, gridspec_kw=dict(left=0.095, right=_AXES_RIGHT, bottom=0.16,
@@ -184,8 +229,22 @@ class ConingExplorer(Explorer):
         self._axes = axes
 
     def update(self, cone_freq_hz: float = 10.0, dt_ms: float = 5.0, half_angle_deg: float = 1.0) -> DriftTable:
-        """Recompute every curve for (T, α) (kept while only Ψ moves), move the Ψ marker, return the drift
-        table at Ψ."""
+        """Recompute every curve for (T, α) (kept while only Ψ moves), move the Ψ marker.
+
+        Parameters
+        ----------
+        cone_freq_hz : float
+            Coning frequency Ψ of the marker (Hz).
+        dt_ms : float
+            Gyro sampling period T (ms).
+        half_angle_deg : float
+            Cone half-angle α (deg).
+
+        Returns
+        -------
+        DriftTable
+            The drift table at Ψ.
+        """
         dt = check_positive(dt_ms, "dt_ms") * 1e-3  # milliseconds -> s
         psi = check_positive(cone_freq_hz, "cone_freq_hz")
         alpha = to_si(check_in_range(half_angle_deg, "half_angle_deg", 0.0, 90.0), "deg")
@@ -224,14 +283,37 @@ class ConingExplorer(Explorer):
             self._axes[0].set_ylim(*sticky_log_limits(self._axes[0].get_ylim(), lo, hi))
 
     def describe(self, result: DriftTable) -> str:
-        """The drift table shown under the figure."""
+        """The drift table shown under the figure.
+
+        Parameters
+        ----------
+        result : DriftTable
+            What :meth:`update` returned.
+
+        Returns
+        -------
+        str
+            The table as text.
+        """
         return str(result)
 
     def caption_artists(self) -> list:
-        """The title repeats the table's first line: the live widget shows only the table."""
+        """The title repeats the table's first line: the live widget shows only the table.
+
+        Returns
+        -------
+        list
+            The title artist.
+        """
         return [self._title]
 
     def dynamic_artists(self) -> list:
-        """The artists an update changes (plus the legend image, drawn last so it stays on top)."""
+        """The artists an update changes (plus the legend image, drawn last so it stays on top).
+
+        Returns
+        -------
+        list
+            Lines, markers and the legend image.
+        """
         return [*self._lines.values(), *self._markers, self._title, self._legend]
 

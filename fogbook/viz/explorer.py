@@ -54,18 +54,31 @@ from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from matplotlib.layout_engine import PlaceHolderLayoutEngine
 
 from .._extras import require_modules
+from .labels import localize, translate
+from .style import EditionFigure, cjk_fallback
 
 __all__ = ["SliderSpec", "Explorer", "encode_png", "sticky_log_limits", "sticky_span", "widgets"]
 
 
 def widgets():
-    """The ``ipywidgets`` module, imported when the first slider is built. It is part of the ``notebooks``
-    extra: without it the explorers' figures (``static_figure``, ``update``) still work, and building a
-    slider raises an ``ImportError`` naming the extra."""
+    """The ``ipywidgets`` module, imported when the first slider is built.
+
+    It is part of the ``notebooks`` extra: without it the explorers' figures (``static_figure``, ``update``)
+    still work.
+
+    Returns
+    -------
+    module
+        ``ipywidgets``.
+
+    Raises
+    ------
+    fogbook._extras.MissingExtraError
+        An ``ImportError`` naming the extra, when ipywidgets is not installed.
+    """
     require_modules("notebooks", "a slider (an explorer's widget())", "ipywidgets")
     import ipywidgets  # lazy: the `notebooks` extra; figures (and `fogbook analyse`) work without it
     return ipywidgets
@@ -83,6 +96,21 @@ def encode_png(rgba) -> bytes:
     Every row is stored with PNG filter 2 ("up": each byte minus the byte above it, modulo 256, as
     numpy's uint8 subtraction gives), then deflated at zlib level 1. For a plot (flat backgrounds,
     thin lines) this compresses as well as Pillow's adaptive filters at ~2.5x the speed.
+
+    Parameters
+    ----------
+    rgba : (h, w, 4) uint8 array_like
+        The pixels.
+
+    Returns
+    -------
+    bytes
+        The PNG file.
+
+    Raises
+    ------
+    ValueError
+        If ``rgba`` is not an (h, w, 4) uint8 array.
     """
     a = np.asarray(rgba)
     if a.ndim != 3 or a.shape[2] != 4 or a.dtype != np.uint8:
@@ -105,6 +133,25 @@ def sticky_log_limits(current: tuple[float, float], lo: float, hi: float, *, mar
     them; otherwise the data range is widened by ``margin`` decades each side and rounded out to whole
     decades. A slider that scales the curves therefore redraws the axes once every ~``margin`` decades,
     not at every step.
+
+    Parameters
+    ----------
+    current : (float, float)
+        The axis limits now.
+    lo, hi : float
+        The data range, 0 < lo <= hi < inf.
+    margin : float
+        Decades of margin, finite and >= 0.
+
+    Returns
+    -------
+    (float, float)
+        The new limits.
+
+    Raises
+    ------
+    ValueError
+        For a bad data range, margin or ``current``.
     """
     if not (lo > 0 and hi >= lo and math.isfinite(hi)):
         raise ValueError(f"sticky_log_limits needs 0 < lo <= hi < inf, got lo={lo}, hi={hi}")
@@ -120,8 +167,29 @@ def sticky_log_limits(current: tuple[float, float], lo: float, hi: float, *, mar
 
 
 def sticky_span(current: float, peak: float, *, shrink: float = 5.0) -> float:
-    """Half-height of a symmetric linear axis for data of magnitude ``peak``: ``current`` while
-    ``current / shrink <= peak <= current``, else the 1-2-5 step at or above 1.5 ``peak``."""
+    """Half-height of a symmetric linear axis for data of magnitude ``peak``.
+
+    ``current`` while ``current / shrink <= peak <= current``, else the 1-2-5 step at or above 1.5 ``peak``.
+
+    Parameters
+    ----------
+    current : float
+        The half-height now.
+    peak : float
+        The data's largest magnitude, finite and >= 0.
+    shrink : float
+        How far the data may fall below ``current`` before it shrinks, finite and > 1.
+
+    Returns
+    -------
+    float
+        The new half-height.
+
+    Raises
+    ------
+    ValueError
+        For a bad ``peak`` or ``shrink``.
+    """
     if not (math.isfinite(peak) and peak >= 0):
         raise ValueError(f"sticky_span needs a finite peak >= 0, got {peak}")
     if not (math.isfinite(shrink) and shrink > 1):
@@ -138,8 +206,27 @@ def sticky_span(current: float, peak: float, *, shrink: float = 5.0) -> float:
 class SliderSpec:
     """One slider: default ``value``, range ``[lo, hi]``, ``log`` scale or linear ``step``.
 
-    ``label`` is the text shown beside it (units included); ``fmt`` the value readout
-    (a ``str.format`` spec such as ``".3g"``); ``continuous_update=False`` updates on release only.
+    Attributes
+    ----------
+    value : float
+        The default value.
+    lo, hi : float
+        The range.
+    log : bool
+        Log scale (needs lo > 0).
+    step : float or None
+        Step of a linear slider.
+    label : str
+        Text shown beside it (units included).
+    fmt : str
+        The value readout, a ``str.format`` spec such as ``".3g"``.
+    continuous_update : bool
+        False updates on release only.
+
+    Raises
+    ------
+    ValueError
+        If value, lo or hi is not finite, lo >= hi, the value is outside the range, or a log slider has lo <= 0.
     """
 
     value: float
@@ -164,9 +251,20 @@ class SliderSpec:
             raise ValueError(f"a log SliderSpec needs lo > 0, got {self.lo}")
 
     def make(self, name: str):
-        """The ipywidgets slider for this spec (label wide enough for its text)."""
+        """The ipywidgets slider for this spec (label wide enough for its text).
+
+        Parameters
+        ----------
+        name : str
+            The parameter the slider sets.
+
+        Returns
+        -------
+        ipywidgets.FloatSlider or ipywidgets.FloatLogSlider
+            The slider.
+        """
         w = widgets()
-        label = self.label or name
+        label = translate(self.label or name)     # the edition's language (viz.labels)
         # the label is shown in full (description_width "initial"), and the track keeps ~240 px beside it
         width = 240 + 7 * len(label) + 60
         common = dict(description=label, continuous_update=self.continuous_update,
@@ -188,7 +286,7 @@ class Explorer:
     dpi: int = 90
 
     def __init__(self) -> None:
-        self.fig = Figure(figsize=self.figsize, dpi=self.dpi, layout="constrained")
+        self.fig = EditionFigure(figsize=self.figsize, dpi=self.dpi, layout="constrained")
         FigureCanvasAgg(self.fig)
         self._background: tuple | None = None
         self.build(self.fig)
@@ -204,25 +302,67 @@ class Explorer:
         raise NotImplementedError
 
     def build(self, fig) -> None:
-        """Create the axes and artists once."""
+        """Create the axes and artists once.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure
+            The explorer's figure.
+        """
         raise NotImplementedError
 
     def update(self, **params: Any) -> Any:
-        """Recompute for ``params``, move the artists in place, return a result (no drawing)."""
+        """Recompute for ``params``, move the artists in place, return a result (no drawing).
+
+        Parameters
+        ----------
+        **params
+            One value per slider name.
+
+        Returns
+        -------
+        object
+            What the explorer computed (shown by :meth:`describe`).
+        """
         raise NotImplementedError
 
     def describe(self, result: Any) -> str:
-        """Text shown under the figure (default: ``str(result)``; return "" for none)."""
+        """Text shown under the figure (default: ``str(result)``; return "" for none).
+
+        Parameters
+        ----------
+        result : object
+            What :meth:`update` returned.
+
+        Returns
+        -------
+        str
+            The text.
+        """
         return str(result) if result is not None else ""
 
     def dynamic_artists(self) -> list:
-        """The artists :meth:`update` changes, drawn over a cached background (default: none, so every
-        frame is a full draw). List only artists whose change never moves an axis limit or tick."""
+        """The artists :meth:`update` changes, drawn over a cached background.
+
+        List only artists whose change never moves an axis limit or tick.
+
+        Returns
+        -------
+        list
+            The artists (default: none, so every frame is a full draw).
+        """
         return []
 
     def caption_artists(self) -> list:
-        """Texts that repeat :meth:`describe` inside the figure (default: none). The live widget hides
-        them and shows the description as HTML; :meth:`static_figure` shows them."""
+        """Texts that repeat :meth:`describe` inside the figure.
+
+        The live widget hides them and shows the description as HTML; :meth:`static_figure` shows them.
+
+        Returns
+        -------
+        list
+            The texts (default: none).
+        """
         return []
 
     def warm_up(self) -> None:
@@ -230,7 +370,13 @@ class Explorer:
 
     # --- shared machinery ----------------------------------------------------------------
     def defaults(self) -> dict[str, float]:
-        """The default slider values."""
+        """The default slider values.
+
+        Returns
+        -------
+        dict of str to float
+            Slider name → its default.
+        """
         return {name: spec.value for name, spec in self.sliders().items()}
 
     def _relayout(self) -> None:
@@ -283,6 +429,7 @@ class Explorer:
         """Render the current state into the figure's Agg buffer (see the module docstring)."""
         if not isinstance(self.fig.get_layout_engine(), PlaceHolderLayoutEngine):
             self.fig.set_layout_engine("none")      # savefig / inline display re-install the rc engine
+        cjk_fallback(localize(self.fig))    # texts an update() set: the edition's language, drawable
         canvas = self.fig.canvas
         dynamic = [a for a in self.dynamic_artists() if a.get_visible()]
         if not (dynamic and self._background is not None and self._background[0] == self._key()):
@@ -305,12 +452,29 @@ class Explorer:
             artist.draw(renderer)
 
     def render_png(self) -> bytes:
-        """Draw the figure once (:meth:`draw`) and return it as PNG bytes (what a slider move displays)."""
+        """Draw the figure once (:meth:`draw`) and return it as PNG bytes (what a slider move displays).
+
+        Returns
+        -------
+        bytes
+            The PNG.
+        """
         self.draw()
         return encode_png(self.fig.canvas.buffer_rgba())   # RGB: the figure is opaque
 
     def static_figure(self, **params: float):
-        """The figure at the default values (or ``params``), for a static, HTML-friendly cell."""
+        """The figure at the default values (or ``params``), for a static, HTML-friendly cell.
+
+        Parameters
+        ----------
+        **params
+            Slider values to use instead of the defaults.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure, with its caption texts.
+        """
         values = {**self.defaults(), **params}
         self._show_captions(True)
         self.result = self.update(**values)
@@ -319,7 +483,20 @@ class Explorer:
     def widget(self, **initial: float):
         """ipywidgets box: sliders, the figure as an ``Image`` widget, and the description text.
 
-        The box has attributes ``sliders`` (name → slider), ``image`` and ``text``.
+        Parameters
+        ----------
+        **initial
+            Starting slider values instead of the defaults.
+
+        Returns
+        -------
+        ipywidgets.VBox
+            The box, with attributes ``sliders`` (name → slider), ``image`` and ``text``.
+
+        Raises
+        ------
+        ValueError
+            If ``initial`` names an unknown slider.
         """
         specs = self.sliders()
         unknown = set(initial) - set(specs)
@@ -339,7 +516,7 @@ class Explorer:
         def refresh(_change=None) -> None:
             self._show_captions(False)
             self.result = self.update(**{n: s.value for n, s in sliders.items()})
-            description = self.describe(self.result)
+            description = "\n".join(translate(line) for line in self.describe(self.result).splitlines())
             text.value = f"<pre style='margin:0'>{description}</pre>" if description else ""
             image.value = self.render_png()
 

@@ -50,7 +50,13 @@ _TAXONOMY = {
 
 
 def taxonomy_figure():
-    """The classes of system-level fault prediction (Book §6.1.3) as a three-branch tree."""
+    """The classes of system-level fault prediction (Book §6.1.3) as a three-branch tree.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(10, 4.6))
     ax.set_axis_off()
     ax.set_xlim(0, 1)
@@ -73,7 +79,24 @@ def taxonomy_figure():
 
 
 def outlier_figure(t_h, x, results: dict, planted=None):
-    """A record with the points each outlier criterion rejects (one row per criterion; Book §6.2.1)."""
+    """A record with the points each outlier criterion rejects (one row per criterion; Book §6.2.1).
+
+    Parameters
+    ----------
+    t_h : array_like
+        Times (h).
+    x : array_like
+        The record.
+    results : dict
+        Criterion name → its :func:`fogbook.fault.reject_outliers` result.
+    planted : array_like, optional
+        Indices of the planted outliers, marked.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(len(results), 1, figsize=(8, 1.9 * len(results) + 0.6), sharex=True)
     axes = np.atleast_1d(axes)
     for ax, (name, res) in zip(axes, results.items()):
@@ -90,7 +113,22 @@ def outlier_figure(t_h, x, results: dict, planted=None):
 
 
 def fusion_figure(ch: StressChannels, fused, mean):
-    """Channels, their plain mean and the weighted adaptive fusion against the true bias (Book §6.2.2)."""
+    """Channels, their plain mean and the weighted adaptive fusion against the true bias (Book §6.2.2).
+
+    Parameters
+    ----------
+    ch : fogbook.sim.stress.StressChannels
+        The redundant channels and their true bias.
+    fused : array_like
+        The adaptive fusion.
+    mean : array_like
+        The plain mean of the channels.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, (a1, a2) = new_figure(1, 2, figsize=(10, 3.6))
     for i, row in enumerate(ch.value):
         a1.plot(ch.t_h, row, lw=0.6, alpha=0.6, label=f"channel {i + 1} ({ch.noise_deg_h[i]:.3g} deg/h)")
@@ -107,7 +145,24 @@ def fusion_figure(ch: StressChannels, fused, mean):
 
 
 def grey_figure(t, x, fits: dict, t_future=None, x_future=None, forecasts: dict | None = None):
-    """Data, grey fits over the input points and their forecasts (Book §6.3)."""
+    """Data, grey fits over the input points and their forecasts (Book §6.3).
+
+    Parameters
+    ----------
+    t, x : array_like
+        Times and values of the input points.
+    fits : dict
+        Model name → its fitted values at ``t``.
+    t_future, x_future : array_like, optional
+        Times and true values after the input.
+    forecasts : dict, optional
+        Model name → its forecasts at ``t_future``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(8, 3.6))
     ax.plot(t, x, "ko", ms=4, label="data")
     if x_future is not None:
@@ -122,7 +177,18 @@ def grey_figure(t, x, fits: dict, t_future=None, x_future=None, forecasts: dict 
 
 
 def bridge_figure(demo: BridgeDemo):
-    """Horizontal INS/GNSS error with raw, grey-bridged and excluded faulty fixes (Book §6.4)."""
+    """Horizontal INS/GNSS error with raw, grey-bridged and excluded faulty fixes (Book §6.4).
+
+    Parameters
+    ----------
+    demo : fogbook.studies.fault.BridgeDemo
+        The three runs.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, (a1, a2) = new_figure(2, 1, figsize=(8, 5), sharex=True)
     a, b = demo.fault_window
     a1.plot(demo.t_fix, demo.check.stat, lw=0.8, label="grey residual statistic")
@@ -143,7 +209,18 @@ def bridge_figure(demo: BridgeDemo):
 
 
 def roc_figure(studies: list):
-    """ROC curves (detection rate against false-alarm rate) of each detector, one panel per fault (Book §6.6)."""
+    """ROC curves (detection rate against false-alarm rate) of each detector, one panel per fault (Book §6.6).
+
+    Parameters
+    ----------
+    studies : list of fogbook.studies.fault.DetectionStudy
+        One study per fault.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, axes = new_figure(1, len(studies), figsize=(3.4 * len(studies), 3.4), sharey=True)
     axes = np.atleast_1d(axes)
     for ax, st in zip(axes, studies):
@@ -159,7 +236,24 @@ def roc_figure(studies: list):
 
 
 def tracking_figure(t, truth, runs: dict, ylabel: str = "state"):
-    """Estimates of several filters against the truth (e.g. the step recovery of §6.5.2)."""
+    """Estimates of several filters against the truth (e.g. the step recovery of §6.5.2).
+
+    Parameters
+    ----------
+    t : array_like
+        Times (s).
+    truth : array_like
+        The true state.
+    runs : dict
+        Filter name → its estimates at ``t``.
+    ylabel : str
+        Label of the y axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, ax = new_figure(figsize=(8, 3.4))
     ax.plot(t, truth, "k", lw=1.2, label="truth")
     for name, est in runs.items():
@@ -171,8 +265,30 @@ def tracking_figure(t, truth, runs: dict, ylabel: str = "state"):
 
 
 def nees_figure(study: ConsistencyStudy, prob: float = 0.95, labels: dict | None = None):
-    """Ensemble-mean NEES of each filter of a consistency study against time, with the two-sided ``prob`` band
-    of a consistent filter (chi-square of len(states) x R degrees of freedom over R; Book §6.4.1)."""
+    """Ensemble-mean NEES of each filter of a consistency study against time, with a consistent filter's band.
+
+    The band is the two-sided ``prob`` interval of chi-square with len(states) x R degrees of freedom over R
+    (Book §6.4.1).
+
+    Parameters
+    ----------
+    study : fogbook.studies.fault.ConsistencyStudy
+        The study.
+    prob : float
+        Probability of the band.
+    labels : dict, optional
+        Filter name → legend label.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``study`` is not a ConsistencyStudy.
+    """
     if not isinstance(study, ConsistencyStudy):
         raise TypeError(f"study must be a ConsistencyStudy, got {type(study).__name__}")
     labels = labels or {}
@@ -195,7 +311,31 @@ class ChoiceSpec(SliderSpec):
 
     For a parameter whose results were computed at a few values only (the fault sizes of the detection
     explorer): every position of the slider is one of them, so the readout never names a value that
-    was not computed. ``lo``/``hi`` are the smallest and largest option.
+    was not computed.
+
+    Attributes
+    ----------
+    value : float
+        The default value.
+    lo, hi : float
+        The range.
+    log : bool
+        Log scale (needs lo > 0).
+    step : float or None
+        Step of a linear slider.
+    label : str
+        Text shown beside it (units included).
+    fmt : str
+        The value readout, a ``str.format`` spec such as ``".3g"``.
+    continuous_update : bool
+        False updates on release only.
+    options : tuple of float
+        The values offered, increasing; ``lo``/``hi`` are the smallest and largest, ``value`` one of them.
+
+    Raises
+    ------
+    ValueError
+        If the options are not two or more finite increasing values, or value, lo, hi do not fit them.
     """
 
     options: tuple = ()
@@ -212,7 +352,18 @@ class ChoiceSpec(SliderSpec):
         object.__setattr__(self, "options", opts)
 
     def make(self, name: str):
-        """The ipywidgets ``SelectionSlider`` over the options (labels formatted with ``fmt``)."""
+        """The ipywidgets ``SelectionSlider`` over the options (labels formatted with ``fmt``).
+
+        Parameters
+        ----------
+        name : str
+            The parameter the slider sets.
+
+        Returns
+        -------
+        ipywidgets.SelectionSlider
+            The slider.
+        """
         w = widgets()
         label = self.label or name
         width = 240 + 7 * len(label) + 60
@@ -224,8 +375,19 @@ class ChoiceSpec(SliderSpec):
 
 @dataclass(frozen=True)
 class DetectionResult:
-    """What the explorer shows: fault size, threshold, and per detector false-alarm rate,
-    missed-detection rate and mean delay (fixes)."""
+    """What the explorer shows.
+
+    Attributes
+    ----------
+    size : float
+        Fault size.
+    threshold : float
+        Detection threshold.
+    false_alarm, missed : dict
+        Detector → false-alarm and missed-detection rate.
+    delay : dict
+        Detector → mean detection delay (fixes).
+    """
 
     size: float
     threshold: float
@@ -246,9 +408,22 @@ class DetectionExplorer(Explorer):
 
     Parameters
     ----------
-    scenario : DetectionScenario (the runs); kind : fault kind; sizes : fault sizes precomputed
-    (the size slider is a selection slider over exactly these; :meth:`update` refuses any other
-    size); detectors : which statistics to show.
+    scenario : fogbook.studies.fault.DetectionScenario
+        The runs.
+    kind : str
+        Fault kind.
+    sizes : sequence of float
+        Fault sizes precomputed (the size slider is a selection slider over exactly these; :meth:`update`
+        refuses any other size), two or more, distinct and positive.
+    detectors : sequence of str
+        Which statistics to show.
+    rng : numpy.random.Generator or int
+        Source of the studies' faults.
+
+    Raises
+    ------
+    ValueError
+        For bad ``sizes`` or unknown ``detectors``.
     """
 
     figsize = (9.0, 3.6)
@@ -301,6 +476,25 @@ class DetectionExplorer(Explorer):
         self._title = fig.suptitle("", fontsize=8)   # a figure text: blitted like the curves
 
     def update(self, *, threshold: float, size: float) -> DetectionResult:
+        """Move the curves, the threshold line and the operating points to ``threshold`` and ``size``.
+
+        Parameters
+        ----------
+        threshold : float
+            Detection threshold, > 0.
+        size : float
+            Fault size; one of the computed sizes.
+
+        Returns
+        -------
+        DetectionResult
+            The rates and delays per detector.
+
+        Raises
+        ------
+        ValueError
+            If ``size`` was not computed.
+        """
         threshold = check_positive(threshold, "threshold")
         size = check_positive(size, "size")
         j = int(np.argmin(np.abs(self.sizes - size)))
@@ -322,5 +516,11 @@ class DetectionExplorer(Explorer):
                                delay=delay)
 
     def dynamic_artists(self) -> list:
-        """Fixed limits: every move only redraws the curves, the threshold line and the title (blitted)."""
+        """Fixed limits: every move only redraws the curves, the threshold line and the title (blitted).
+
+        Returns
+        -------
+        list
+            Those artists.
+        """
         return [*self._lines.values(), *self._rocs.values(), *self._points.values(), self._thr, self._title]

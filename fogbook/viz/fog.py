@@ -27,7 +27,22 @@ _RUNNING_MEAN_POINTS = 400
 
 
 def plot_design_tradeoff(design: FogDesign = FogDesign(), lengths_m=None, diameters_m=(0.05, 0.1, 0.2)):
-    """Scale factor and ARW limits against fibre length for a few coil diameters (Book §1.1.1)."""
+    """Scale factor and ARW limits against fibre length for a few coil diameters (Book §1.1.1).
+
+    Parameters
+    ----------
+    design : fogbook.sim.fog.FogDesign
+        The optical design; its fibre length and coil diameter are varied.
+    lengths_m : array_like, optional
+        Fibre lengths (m) on the x axis; default 40 from 100 m to 5 km.
+    diameters_m : sequence of float
+        Coil diameters (m), one curve each.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     lengths = as_array(lengths_m if lengths_m is not None else np.geomspace(100, 5000, 40), "lengths_m", ndim=1)
     diameters = as_array(diameters_m, "diameters_m", ndim=1)
     fig, (a1, a2) = new_figure(1, 2, figsize=(11, 4))
@@ -57,6 +72,16 @@ def plot_optical_errors(design: FogDesign = FogDesign()):
     with the thermal broadband source (also zero); (c) polarisation bias bound against the MIOC pigtail
     misalignment for three extinction ratios, the book's 2 deg and 5 deg marked; (d) detector-noise ARW with
     the up-converted 1/f excess against the modulation frequency, the proper frequency marked.
+
+    Parameters
+    ----------
+    design : fogbook.sim.fog.FogDesign
+        The optical design whose error sources are drawn.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The four-panel figure.
     """
     fig, axes = new_figure(2, 2, figsize=(10.5, 7.0))
     (a1, a2), (a3, a4) = axes
@@ -116,7 +141,20 @@ def plot_optical_errors(design: FogDesign = FogDesign()):
 
 
 def plot_closed_loop(loop: ClosedLoopFog = ClosedLoopFog(), n_step: int = 200):
-    """Bode magnitude/phase and step response of the closed-loop FOG (python-control)."""
+    """Bode magnitude/phase and step response of the closed-loop FOG (python-control).
+
+    Parameters
+    ----------
+    loop : fogbook.sim.fog.ClosedLoopFog
+        The digital closed loop.
+    n_step : int
+        Samples of the step response.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     import control as ct  # lazy: python-control, about 0.5 s to import
 
     tf = loop.transfer_function()
@@ -169,9 +207,32 @@ def plot_error_terms(terms: dict, fs: float = 10.0, n: int = 200_000, rng=None, 
     sqrt(mean of the Allan variances) (dots), which follows the closed form at every tau — a single record's
     last octaves rest on two or three clusters and scatter widely around it.
 
-    ``terms`` maps a row label to a FogSpec (error-only output at zero input) or to a pair
-    (FogSpec, true_rate (n,) rad/s): then the row shows output minus true rate for that input
-    (quantisation needs a moving input to show its white angle error).
+    Parameters
+    ----------
+    terms : dict
+        Row label → a FogSpec (error-only output at zero input) or a pair (FogSpec, true_rate (n,) rad/s):
+        then the row shows output minus true rate for that input (quantisation needs a moving input to show
+        its white angle error).
+    fs : float
+        Sampling rate (Hz).
+    n : int
+        Samples per record.
+    rng : numpy.random.Generator or int, optional
+        Source of the noise.
+    show_seconds : float
+        Length of the time panel (s).
+    n_runs : int
+        Records per term (see above).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``terms`` is not a non-empty dict of name → FogSpec or (FogSpec, true_rate).
     """
     fs = check_positive(fs, "fs")
     n = check_int(n, "n", minimum=100)
@@ -210,7 +271,20 @@ def plot_error_terms(terms: dict, fs: float = 10.0, n: int = 200_000, rng=None, 
 
 
 def plot_static_imu(data, truth):
-    """Running means of a static IMU's gyros and accelerometers against Earth rate and gravity in body axes."""
+    """Running means of a static IMU's gyros and accelerometers against Earth rate and gravity in body axes.
+
+    Parameters
+    ----------
+    data : fogbook.sim.imu.ImuData
+        The simulated static record (:meth:`fogbook.sim.Imu.measure`).
+    truth : fogbook.sim.MotionTruth
+        Its exact motion (the body-axis Earth rate and gravity).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     fig, (a1, a2) = new_figure(1, 2, figsize=(11, 3.8))
     t = data.t[1:]
     k = np.arange(1, t.size + 1)[:, None]

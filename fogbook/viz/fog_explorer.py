@@ -36,7 +36,23 @@ def _decade_label(value: float, _pos=None) -> str:
 
 @dataclass(frozen=True)
 class ExplorerState:
-    """What the explorer shows after an update: the spec, the Allan curve and its closed form (deg/h)."""
+    """What the explorer shows after an update: the spec, the Allan curve and its closed form (deg/h).
+
+    Attributes
+    ----------
+    spec : fogbook.sim.FogSpec
+        The gyro the sliders describe.
+    dt : float
+        Sampling interval (s).
+    taus : numpy.ndarray
+        Cluster times (s).
+    adev_deg_h : numpy.ndarray
+        Allan deviation of the simulated record (deg/h).
+    model_deg_h : numpy.ndarray
+        Its closed form for the spec (deg/h).
+    sample_std_deg_h : float
+        Standard deviation of one sample (deg/h).
+    """
 
     spec: FogSpec
     dt: float
@@ -46,7 +62,13 @@ class ExplorerState:
     sample_std_deg_h: float
 
     def summary(self) -> str:
-        """One line: the slider values and the per-sample standard deviation."""
+        """One line: the slider values and the per-sample standard deviation.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         return (f"N = {self.spec.arw_deg_sqrt_h:.3g} deg/sqrt(h), B = {self.spec.bias_instability_deg_h:.3g} deg/h, "
                 f"dt = {self.dt:.3g} s: per-sample std {self.sample_std_deg_h:.3g} deg/h")
 
@@ -56,9 +78,12 @@ class AllanExplorer(Explorer):
 
     Parameters
     ----------
-    duration : record length (s) simulated on each update.
-    seed : random seed used for every update.
-    show_seconds : length of the time-series panel (s).
+    duration : float
+        Record length (s) simulated on each update.
+    seed : int
+        Random seed used for every update.
+    show_seconds : float
+        Length of the time-series panel (s).
     """
 
     figsize = (8.4, 3.3)
@@ -107,7 +132,27 @@ class AllanExplorer(Explorer):
         a2.set_ylim(1e-4, 10.0)      # update() moves the y limits (seldom)
 
     def update(self, *, arw_deg_sqrt_h: float, bias_instability_deg_h: float, dt_s: float) -> ExplorerState:
-        """Simulate a record for (N, B, dt), move both panels' artists, return the state (no drawing)."""
+        """Simulate a record for (N, B, dt), move both panels' artists (no drawing).
+
+        Parameters
+        ----------
+        arw_deg_sqrt_h : float
+            Angle random walk N (deg/sqrt(h)).
+        bias_instability_deg_h : float
+            Bias instability B (deg/h).
+        dt_s : float
+            Sampling interval (s).
+
+        Returns
+        -------
+        ExplorerState
+            The spec, the Allan curve and its closed form.
+
+        Raises
+        ------
+        ValueError
+            If ``dt_s`` leaves too few samples in the record.
+        """
         check_nonnegative(arw_deg_sqrt_h, "arw_deg_sqrt_h")
         check_nonnegative(bias_instability_deg_h, "bias_instability_deg_h")
         dt = check_positive(dt_s, "dt_s")

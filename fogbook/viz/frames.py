@@ -54,6 +54,16 @@ def heading_from_yaw_deg(yaw_deg) -> np.ndarray:
     fogbook's yaw follows PSINS (Yan Gongmin's toolbox): psi measured from North, positive towards
     West. Instruments and many texts quote a heading clockwise from North in 0-360 deg:
     heading = (-psi) mod 360.
+
+    Parameters
+    ----------
+    yaw_deg : array_like
+        Yaw counter-clockwise from North (deg).
+
+    Returns
+    -------
+    numpy.ndarray
+        Heading clockwise from North (deg), in [0, 360).
     """
     yaw = as_array(yaw_deg, "yaw_deg")
     return np.mod(-yaw, 360.0) + 0.0
@@ -66,7 +76,21 @@ def _title(euler: np.ndarray) -> str:
 
 @dataclass
 class BodyAxesArtists:
-    """The matplotlib artists of one body-axes picture, so that it can be updated in place."""
+    """The matplotlib artists of one body-axes picture, so that it can be updated in place.
+
+    Attributes
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        The 3-D axes drawn into.
+    axis_lines, axis_labels : list
+        The body axes (right, forward, up) and their labels.
+    nose_shadow, outline, fin : matplotlib artists
+        The vehicle outline's parts and the nose's shadow on the ground.
+    reference_labels : list
+        The ENU axes' and compass points' labels.
+    ring : matplotlib artist
+        The compass ring on the ground.
+    """
 
     ax: Any
     axis_lines: list = field(default_factory=list)
@@ -78,7 +102,13 @@ class BodyAxesArtists:
     ring: Any = None
 
     def update(self, euler) -> None:
-        """Move the body axes, outline and title to the attitude ``euler = [pitch, roll, yaw]`` (rad)."""
+        """Move the body axes, outline and title to the attitude ``euler``.
+
+        Parameters
+        ----------
+        euler : (3,) array_like
+            ``[pitch, roll, yaw]`` (rad).
+        """
         euler = _euler(euler)
         C_bn = dcm_from_euler(euler)
         for k in range(3):
@@ -92,17 +122,41 @@ class BodyAxesArtists:
         self.ax.set_title(_title(euler), fontsize=9)
 
     def body_axes_n(self) -> np.ndarray:
-        """The drawn body-axis tips as columns (3, 3) in ENU: equals ``C_bn`` of the last update."""
+        """The drawn body-axis tips as columns in ENU.
+
+        Returns
+        -------
+        numpy.ndarray
+            (3, 3); equals ``C_bn`` of the last update.
+        """
         return np.column_stack([np.array(line.get_data_3d())[:, 1] for line in self.axis_lines])
 
     def labels(self) -> list:
-        """Every text label of the picture (body axes first, then the compass points)."""
+        """Every text label of the picture (body axes first, then the compass points).
+
+        Returns
+        -------
+        list of matplotlib.text.Text
+            The labels.
+        """
         return [*self.axis_labels, *self.reference_labels]
 
 
 def draw_body_axes(ax, euler) -> BodyAxesArtists:
-    """Draw the ENU reference (dashed axes, a compass ring on the ground) and the body axes for
-    ``euler`` on the 3-D Axes ``ax``. Returns the :class:`BodyAxesArtists` for in-place updates."""
+    """Draw the ENU reference (dashed axes, a compass ring on the ground) and the body axes.
+
+    Parameters
+    ----------
+    ax : mpl_toolkits.mplot3d.Axes3D
+        The 3-D axes to draw into.
+    euler : (3,) array_like
+        ``[pitch, roll, yaw]`` (rad).
+
+    Returns
+    -------
+    BodyAxesArtists
+        The artists, for in-place updates.
+    """
     artists = BodyAxesArtists(ax=ax)
     for k in range(3):
         tip = np.eye(3)[k]
@@ -147,6 +201,11 @@ def plot_body_axes(euler, ax=None):
     Returns
     -------
     matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If ``ax`` is not a 3-D Axes.
     """
     euler = _euler(euler)
     if ax is None:
@@ -159,14 +218,30 @@ def plot_body_axes(euler, ax=None):
 
 @dataclass(frozen=True)
 class FramesResult:
-    """What the frames explorer shows: the attitude (rad), its C_bn and the compass heading (deg)."""
+    """What the frames explorer shows.
+
+    Attributes
+    ----------
+    euler : numpy.ndarray
+        The attitude [pitch, roll, yaw] (rad).
+    C_bn : numpy.ndarray
+        (3, 3) its direction cosine matrix.
+    heading_deg : float
+        The compass heading, clockwise from North (deg).
+    """
 
     euler: np.ndarray
     C_bn: np.ndarray
     heading_deg: float
 
     def summary(self) -> str:
-        """One line: yaw (PSINS, counter-clockwise) and the equivalent clockwise heading."""
+        """One line: yaw (PSINS, counter-clockwise) and the equivalent clockwise heading.
+
+        Returns
+        -------
+        str
+            The line.
+        """
         yaw = float(from_si(self.euler[2], "deg"))
         return f"yaw {yaw:+.1f}° (counter-clockwise from North) = heading {self.heading_deg:.1f}° (clockwise, 0-360°)"
 
@@ -176,6 +251,16 @@ class FramesExplorer(Explorer):
 
     ``update(pitch=, roll=, yaw=)`` moves the artists in place and returns a :class:`FramesResult`;
     the figure is drawn at its display size (``figsize`` x ``dpi`` pixels, the image widget's size).
+
+    Parameters
+    ----------
+    euler_deg : (3,) array_like
+        Initial ``[pitch, roll, yaw]`` (deg): pitch within ±90, roll and yaw within ±180.
+
+    Raises
+    ------
+    ValueError
+        If an initial angle is outside its range.
     """
 
     figsize = (4.0, 4.8)
@@ -201,7 +286,23 @@ class FramesExplorer(Explorer):
         self.artists = draw_body_axes(ax, np.zeros(3))
 
     def update(self, *, pitch: float, roll: float, yaw: float) -> FramesResult:
-        """Move the picture to ``[pitch, roll, yaw]`` (deg) and return the attitude and heading."""
+        """Move the picture to ``[pitch, roll, yaw]`` (deg).
+
+        Parameters
+        ----------
+        pitch, roll, yaw : float
+            The attitude (deg): pitch within ±90, roll and yaw within ±180.
+
+        Returns
+        -------
+        FramesResult
+            The attitude and heading.
+
+        Raises
+        ------
+        ValueError
+            If an angle is outside its range.
+        """
         euler_deg = _euler([pitch, roll, yaw], "euler_deg")
         for value, (name, lim) in zip(euler_deg, _LIMITS_DEG.items()):
             if abs(value) > lim:
@@ -215,7 +316,13 @@ class FramesExplorer(Explorer):
         return result.summary()
 
     def caption_artists(self) -> list:
-        """The title (pitch, roll, yaw): the live widget's sliders and text show them."""
+        """The title (pitch, roll, yaw): the live widget's sliders and text show them.
+
+        Returns
+        -------
+        list
+            The title artist.
+        """
         return [self.artists.ax.title]
 
     def _project_polygons(self) -> None:
@@ -231,10 +338,17 @@ class FramesExplorer(Explorer):
             polygon.set_zorder(offset + i)
 
     def dynamic_artists(self) -> list:
-        """The body axes, their labels, the nose shadow, outline and fin, in the order a full draw stacks
-        them; the reference axes, the compass ring and its labels stay in the cached background (the view
-        never changes). With the title shown (the static figure) every frame is a full draw: the 3-D axes
-        place their title only when drawn whole."""
+        """The body axes, their labels, the nose shadow, outline and fin, in the order a full draw stacks them.
+
+        The reference axes, the compass ring and its labels stay in the cached background (the view never
+        changes). With the title shown (the static figure) every frame is a full draw: the 3-D axes place their
+        title only when drawn whole.
+
+        Returns
+        -------
+        list
+            The artists (empty with the title shown).
+        """
         a = self.artists
         if a.ax.title.get_visible():
             return []
@@ -244,8 +358,19 @@ class FramesExplorer(Explorer):
 
 @dataclass
 class FramesWidget:
-    """The displayed frames panel: ``widget`` (the ipywidgets box), its ``sliders`` (name -> slider, deg),
-    the ``image`` widget, the ``explorer`` and its ``figure`` and ``artists``."""
+    """The displayed frames panel.
+
+    Attributes
+    ----------
+    widget : ipywidgets.Box
+        The panel to display.
+    sliders : dict
+        Name -> slider (deg).
+    image : ipywidgets.Image
+        The picture.
+    explorer : FramesExplorer
+        The explorer behind it (its ``figure`` and ``artists`` are properties here too).
+    """
 
     widget: Any
     sliders: dict
@@ -254,10 +379,12 @@ class FramesWidget:
 
     @property
     def figure(self):
+        """The explorer's matplotlib figure."""
         return self.explorer.fig
 
     @property
     def artists(self) -> BodyAxesArtists:
+        """The explorer's :class:`BodyAxesArtists`."""
         return self.explorer.artists
 
     @property
@@ -274,8 +401,17 @@ class FramesWidget:
 def frames_widget(euler_deg=(10.0, 20.0, 30.0)) -> FramesWidget:
     """Pitch/roll/yaw sliders (degrees) that redraw the body-axes picture in place (one PNG per move).
 
-    ``euler_deg`` is the initial ``[pitch, roll, yaw]`` (pitch in [-90, 90], roll and yaw in [-180, 180]).
     ``fw.widget`` is the panel to display; ``fw.sliders["yaw"].value = 45`` redraws.
+
+    Parameters
+    ----------
+    euler_deg : (3,) array_like
+        Initial ``[pitch, roll, yaw]`` (pitch in [-90, 90], roll and yaw in [-180, 180]).
+
+    Returns
+    -------
+    FramesWidget
+        The panel.
     """
     explorer = FramesExplorer(euler_deg)
     box = explorer.widget()

@@ -35,7 +35,23 @@ DEFAULT_SCHEMES = (("two-position, 2 FOGs", nf.scheme_positions("two"), 2),
 
 
 def plot_budget(budgets: Mapping[str, nf.NorthFinderBudget]):
-    """Horizontal bars of |term| (arcsec) per scheme (Book §7.2); random terms are 1 sigma."""
+    """Horizontal bars of ``|term|`` (arcsec) per scheme (Book §7.2); random terms are 1 sigma.
+
+    Parameters
+    ----------
+    budgets : mapping of str to fogbook.northfinder.NorthFinderBudget
+        Scheme label → its budget.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ValueError
+        If ``budgets`` is empty.
+    """
     if not budgets:
         raise ValueError("budgets must name at least one NorthFinderBudget")
     names = [t for t in nf.TERMS if any(abs(float(np.atleast_1d(b.terms[t])[0])) > 0 for b in budgets.values())]
@@ -57,7 +73,28 @@ def plot_budget(budgets: Mapping[str, nf.NorthFinderBudget]):
 
 def plot_heading_dependence(latitude: float, dwell: float, errors: nf.NorthFinderErrors, *, gap: float = 0.0,
                             points: int = 181):
-    """Total budgeted error (arcsec) against the heading for one gyro at 0/180 deg and the two-gyro schemes (Book §7.2.1)."""
+    """Total budgeted error (arcsec) against the heading for one gyro at 0/180 deg and the two-gyro schemes.
+
+    Book §7.2.1.
+
+    Parameters
+    ----------
+    latitude : float
+        Latitude (rad).
+    dwell : float
+        Dwell per position (s).
+    errors : fogbook.northfinder.NorthFinderErrors
+        The error sources.
+    gap : float
+        Time between dwells (s).
+    points : int
+        Headings on the x axis.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     points = check_int(points, "points", minimum=8)
     heads = np.linspace(-math.pi, math.pi, points)
     fig, ax = new_figure(figsize=(8, 3.8))
@@ -80,7 +117,25 @@ def plot_heading_dependence(latitude: float, dwell: float, errors: nf.NorthFinde
 
 
 def plot_monte_carlo(results: Mapping[str, MonteCarloResult], term: str = "total"):
-    """Histograms of Monte Carlo heading errors (arcsec) with the budget's normal density N(0, budget ``term``)."""
+    """Histograms of Monte Carlo heading errors (arcsec) with the budget's normal density N(0, budget ``term``).
+
+    Parameters
+    ----------
+    results : mapping of str to fogbook.studies.northfinder.MonteCarloResult
+        Scheme label → its Monte Carlo result.
+    term : str
+        The budget term whose sigma the density uses.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ValueError
+        If ``results`` is empty.
+    """
     if not results:
         raise ValueError("results must name at least one MonteCarloResult")
     fig, axes = new_figure(1, len(results), figsize=(3.6 * len(results), 3.2), squeeze=False)
@@ -98,8 +153,23 @@ def plot_monte_carlo(results: Mapping[str, MonteCarloResult], term: str = "total
 
 @dataclass(frozen=True)
 class DwellResult:
-    """What the dwell explorer shows: per scheme label, the error (rad) at the slider's dwell, the optimum
-    dwell (s), its error (rad) and its total time (s)."""
+    """What the dwell explorer shows, per scheme label.
+
+    Attributes
+    ----------
+    dwell : float
+        The slider's dwell per position (s).
+    arw_deg_sqrt_h : float
+        The slider's ARW (deg/sqrt(h)).
+    error_at_dwell : dict of str to float
+        The error at that dwell (rad).
+    optimum_dwell : dict of str to float
+        The dwell of least error (s).
+    optimum_error : dict of str to float
+        Its error (rad).
+    optimum_time : dict of str to float
+        Its total time, dwells and gaps (s).
+    """
 
     dwell: float
     arw_deg_sqrt_h: float
@@ -109,6 +179,13 @@ class DwellResult:
     optimum_time: dict
 
     def summary(self) -> str:
+        """One line per scheme: the error at the dwell and the best dwell with its error and total time.
+
+        Returns
+        -------
+        str
+            The lines, headed by the dwell and N.
+        """
         lines = [f"dwell {self.dwell:.3g} s, N = {self.arw_deg_sqrt_h:.3g} deg/√h"]
         for k in self.error_at_dwell:
             lines.append(f"{k:24s} {from_si(self.error_at_dwell[k], 'arcsec'):8.3g}\" at the dwell;"
@@ -123,19 +200,26 @@ class DwellResult:
 class DwellExplorer(Explorer):
     """Sampling-time slider (Book §7.3.3): dwell per position and ARW (log sliders) → error curves per scheme.
 
-    The bias instability ``bias_instability_deg_h`` (flat Allan floor 0.664 B over 1..1000 s, the
-    simulator's model through ``adev``), the rate random walk and the gap between dwells are fixed; the
-    ARW enters the budget as N^2 |w|^2 / T, so the non-ARW part of every curve is computed once and an
-    update only rescales (well under a millisecond of arithmetic).
+    The bias instability (the simulator's model through ``adev``), the rate random walk and the gap between
+    dwells are fixed; the ARW enters the budget as N^2 ``|w|^2`` / T, so the non-ARW part of every curve is
+    computed once and an update only rescales.
 
     Parameters
     ----------
-    latitude : rad
-    adev : callable tau -> Allan deviation (rad/s) of the gyro's correlated noise, or None
-    rrw_deg_h_sqrt_h : rate random walk K
-    gap : s between dwells (slew + settle)
-    heading : rad, the heading the curves are computed for
-    schemes : sequence of (label, positions, n_gyros)
+    latitude : float
+        Latitude (rad).
+    adev : callable, optional
+        tau -> Allan deviation (rad/s) of the gyro's correlated noise, or None.
+    rrw_deg_h_sqrt_h : float
+        Rate random walk K (deg/h/sqrt(h)).
+    gap : float
+        Seconds between dwells (slew + settle).
+    heading : float
+        The heading the curves are computed for (rad).
+    schemes : sequence of (str, int, int)
+        (label, positions, n_gyros) per curve.
+    points : int
+        Dwell grid size of the curves.
     """
 
     figsize = (8.0, 3.8)
@@ -185,7 +269,20 @@ class DwellExplorer(Explorer):
         self._ax = ax
 
     def update(self, *, dwell_s: float = 100.0, arw_deg_sqrt_h: float = 0.005) -> DwellResult:
-        """Error curves for ARW N, optimum markers, the dwell marker; returns the :class:`DwellResult`."""
+        """Error curves for ARW N, optimum markers, the dwell marker.
+
+        Parameters
+        ----------
+        dwell_s : float
+            Dwell per position (s).
+        arw_deg_sqrt_h : float
+            ARW coefficient N (deg/sqrt(h)).
+
+        Returns
+        -------
+        DwellResult
+            Errors at the dwell and the optimum per scheme.
+        """
         dwell = check_positive(dwell_s, "dwell_s")
         n = check_positive(arw_deg_sqrt_h, "arw_deg_sqrt_h") * DEG_PER_SQRT_H
         at, best_t, best_e, best_time = {}, {}, {}, {}

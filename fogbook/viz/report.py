@@ -135,6 +135,12 @@ def report_page(report: ImuNoiseReport, axis: str, *, ar_model: ArmaModel | None
     Returns
     -------
     matplotlib.figure.Figure with four axes titled as :data:`PANEL_TITLES`.
+
+    Raises
+    ------
+    TypeError
+        If ``report`` is not an ``ImuNoiseReport``, ``ar_model`` not an ``ArmaModel`` or ``ljung`` not a
+        ``LjungBox`` result.
     """
     if not isinstance(report, ImuNoiseReport):
         raise TypeError(f"report must be an ImuNoiseReport, got {type(report).__name__}")

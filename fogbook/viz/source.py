@@ -10,7 +10,25 @@ __all__ = ["source_text", "show_source"]
 
 
 def source_text(func) -> str:
-    """Source code of ``func`` (a function, method or class), dedented."""
+    """Source code of ``func`` (a function, method or class), dedented.
+
+    Parameters
+    ----------
+    func : callable
+        A function, method or class written in Python.
+
+    Returns
+    -------
+    str
+        Its source text.
+
+    Raises
+    ------
+    TypeError
+        If ``func`` is not callable.
+    ValueError
+        If no Python source is available for it (a builtin, or code typed at a prompt).
+    """
     if not callable(func):
         raise TypeError(f"func must be a function, method or class, got {type(func).__name__}")
     try:
@@ -24,6 +42,13 @@ def show_source(func, *, highlight: bool = True) -> None:
 
     Uses pygments (installed with JupyterLab) when it is available; without it, or with
     ``highlight=False``, prints the plain source (:func:`source_text` returns it as a string).
+
+    Parameters
+    ----------
+    func : callable
+        A function, method or class written in Python.
+    highlight : bool
+        Highlight the syntax when pygments is available.
     """
     text = source_text(func)
     if highlight:

@@ -21,8 +21,25 @@ __all__ = ["plot_navigation", "plot_nav_errors", "plot_channel_errors", "plot_co
 
 
 def plot_navigation(result: NavResult, truth=None) -> Figure:
-    """Attitude (deg), velocity (m/s) and position change (deg, height m) of ``result``; ``truth``
-    (a MotionTruth at the IMU rate) is overlaid dashed."""
+    """Attitude (deg), velocity (m/s) and position change (deg, height m) of ``result``.
+
+    Parameters
+    ----------
+    result : fogbook.strapdown.NavResult
+        A navigation solution (one run).
+    truth : fogbook.sim.MotionTruth, optional
+        The exact motion at the IMU rate, overlaid dashed.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not a NavResult.
+    """
     if not isinstance(result, NavResult):
         raise TypeError(f"result must be a NavResult, got {type(result).__name__}")
     fig, axes = new_figure(3, 1, figsize=(8, 7.5), sharex=True)
@@ -52,8 +69,26 @@ def plot_navigation(result: NavResult, truth=None) -> Figure:
 
 
 def plot_nav_errors(errors: NavErrors, sigma=None) -> Figure:
-    """Attitude (arcsec), velocity (m/s) and position (m) errors; ``sigma`` (m+1, 9) in the
-    :data:`fogbook.ins_errors.STATE` order (phi rad, dv m/s, position already in m) adds +-1 sigma."""
+    """Attitude (arcsec), velocity (m/s) and position (m) errors.
+
+    Parameters
+    ----------
+    errors : fogbook.strapdown.NavErrors
+        One run's errors.
+    sigma : (m+1, 9) array_like, optional
+        Standard deviations in the :data:`fogbook.ins_errors.STATE` order (phi rad, dv m/s, position already
+        in m); adds +-1 sigma.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``errors`` is not a NavErrors.
+    """
     if not isinstance(errors, NavErrors):
         raise TypeError(f"errors must be a NavErrors, got {type(errors).__name__}")
     fig, axes = new_figure(3, 1, figsize=(8, 7.5), sharex=True)
@@ -82,8 +117,19 @@ def plot_nav_errors(errors: NavErrors, sigma=None) -> Figure:
 def plot_channel_errors(errors: NavErrors, runs, *, hours: bool = True) -> Figure:
     """Velocity and position error of selected runs in one horizontal channel each.
 
-    ``runs`` is a sequence of ``(label, channel)`` with channel 0 = east, 1 = north, one per
-    leading run of ``errors`` (e.g. the free-inertial responses to single error sources).
+    Parameters
+    ----------
+    errors : fogbook.strapdown.NavErrors
+        Errors with a leading run axis (e.g. the free-inertial responses to single error sources).
+    runs : sequence of (str, int)
+        ``(label, channel)`` per leading run of ``errors``, channel 0 = east, 1 = north.
+    hours : bool
+        Time axis in hours (else seconds).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     fig, axes = new_figure(2, 1, figsize=(8, 6), sharex=True)
     t = errors.t / 3600.0 if hours else errors.t
@@ -101,7 +147,21 @@ def plot_channel_errors(errors: NavErrors, runs, *, hours: bool = True) -> Figur
 def plot_covariance_vs_monte_carlo(mc: NavErrors, t_model, std_model, *, n_traces: int = 20) -> Figure:
     """Monte Carlo runs, their spread and the model's +-1 sigma for phi_N, dv_N and dlat.
 
-    ``std_model`` (k, 15) are the model standard deviations in :data:`fogbook.ins_errors.STATE` order.
+    Parameters
+    ----------
+    mc : fogbook.strapdown.NavErrors
+        Monte Carlo errors with a leading run axis.
+    t_model : (k,) array_like
+        Times of the model's standard deviations (s).
+    std_model : (k, 15) array_like
+        Model standard deviations in :data:`fogbook.ins_errors.STATE` order.
+    n_traces : int
+        Runs drawn individually.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     std_model = np.asarray(std_model, float)
     panels = (("north tilt φ_N", mc.att[..., 1], STATE.index("phi_N"), "arcsec"),
@@ -122,7 +182,27 @@ def plot_covariance_vs_monte_carlo(mc: NavErrors, t_model, std_model, *, n_trace
 
 
 def plot_integration(result: IntegrationResult, truth, outages=()) -> Figure:
-    """Horizontal position and velocity errors of an INS/GNSS run with the filter's +-3 sigma, outages shaded."""
+    """Horizontal position and velocity errors of an INS/GNSS run with the filter's +-3 sigma, outages shaded.
+
+    Parameters
+    ----------
+    result : fogbook.integration.IntegrationResult
+        The loosely coupled run.
+    truth : fogbook.sim.MotionTruth
+        The exact motion.
+    outages : sequence of (float, float)
+        GNSS outages (start, end) in s, shaded.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    TypeError
+        If ``result`` is not an IntegrationResult.
+    """
     if not isinstance(result, IntegrationResult):
         raise TypeError(f"result must be an IntegrationResult, got {type(result).__name__}")
     err = result.errors(truth)

@@ -17,35 +17,45 @@ The tick positions are chosen in the displayed unit (so they fall on round numbe
 of degrees or arc-seconds), then mapped back to the SI data coordinates:
 ``tick_SI = tick_unit * factor(unit)`` with the factors of :mod:`fogbook.units`.
 
-Chinese text in figures (bilingual titles, glossary terms) is drawn with a CJK font when the
-machine has one (:func:`cjk_font` finds Noto Sans CJK, Source Han Sans, WenQuanYi, Microsoft
-YaHei, SimHei or PingFang, and :func:`set_style` puts it in the font fallback list); without one,
-:func:`zh` turns the Chinese into a readable transliteration (pinyin, through the ``anyascii``
-package), so a figure never shows boxes. ``environment.md`` names the font package to install on
-common systems.
+Chinese text in figures (the Chinese edition's labels, bilingual titles, glossary terms) is drawn
+with the CJK font that comes with fogbook, ``fonts/FogbookNotoSansSC-Regular.otf`` (a subset of Noto
+Sans CJK SC, SIL Open Font License, ``fonts/OFL.txt``; ``tools/make_cjk_font.py`` makes it):
+:func:`cjk_font` registers it with matplotlib and :func:`set_style` puts it after DejaVu Sans in the
+font fallback list, so no system font is needed. Only if that file were missing (a broken install)
+does :func:`cjk_font` look for a machine CJK font, and without one :func:`zh` turns the Chinese into a
+readable transliteration (pinyin, through the ``anyascii`` package) rather than boxes.
 """
 from __future__ import annotations
 
+import dataclasses
 import re
 from functools import lru_cache
+from pathlib import Path
 from typing import Any
 
 import matplotlib as mpl
 import matplotlib.pyplot as plt
 import numpy as np
 from anyascii import anyascii
-from matplotlib import font_manager
+from matplotlib import font_manager, ft2font
+from matplotlib.figure import Figure
+from matplotlib.text import Text
 from matplotlib.ticker import FuncFormatter, Locator, LogLocator, MaxNLocator, NullFormatter, ScalarFormatter
 
 from ..units import UNITS
 from ..validate import check_choice, check_int
+from .labels import localize
 
 __all__ = [
     "STYLE",
+    "CJK_FONT_FILE",
+    "CJK_FONT_FAMILY",
     "CJK_FONTS",
     "cjk_font",
     "zh",
     "set_style",
+    "cjk_fallback",
+    "EditionFigure",
     "new_figure",
     "loglog_grid",
     "compact_ticks",
@@ -79,7 +89,11 @@ STYLE: dict[str, Any] = {
 }
 
 
-#: CJK font families tried in order (first found wins)
+#: the CJK font that comes with fogbook (subset of Noto Sans CJK SC Regular; OFL, fonts/OFL.txt)
+CJK_FONT_FILE = Path(__file__).with_name("fonts") / "FogbookNotoSansSC-Regular.otf"
+#: its family name (renamed from Noto Sans CJK SC, so it is never confused with a system copy)
+CJK_FONT_FAMILY = "Fogbook Noto Sans SC"
+#: machine CJK font families tried in order when the packaged file is missing (first found wins)
 CJK_FONTS = ("Noto Sans CJK SC", "Noto Sans CJK JP", "Source Han Sans SC", "Source Han Sans CN",
              "WenQuanYi Zen Hei", "WenQuanYi Micro Hei", "Microsoft YaHei", "SimHei", "PingFang SC",
              "Heiti SC", "Arial Unicode MS")
@@ -87,13 +101,29 @@ _CJK_FILE = re.compile(r"(notosanscjk|sourcehansans|wqy|msyh|simhei|pingfang|hei
 _CJK_RUN = re.compile(r"[\u3000-\u303f\u3400-\u9fff\uff00-\uffef]+")
 
 
+def _register_packaged_font() -> None:
+    """Register :data:`CJK_FONT_FILE` with matplotlib, as its regular face and as its bold one.
+
+    The packaged subset has one weight (Regular, to keep the install small): bold Chinese text (titles) is
+    drawn in it. Listing the same file as the bold face says so to matplotlib, which would otherwise warn
+    "Failed to find font weight bold" at every bold text and use the regular face anyway.
+    """
+    regular = font_manager.ttfFontProperty(ft2font.FT2Font(str(CJK_FONT_FILE)))
+    font_manager.fontManager.ttflist.append(dataclasses.replace(regular, weight=700))
+    font_manager.fontManager.addfont(str(CJK_FONT_FILE))      # the regular face; clears the font cache
+
+
 @lru_cache(maxsize=1)
 def cjk_font() -> str | None:
-    """The name of a CJK font matplotlib can use, or None.
+    """The name of the CJK font matplotlib uses: the packaged one (:data:`CJK_FONT_FAMILY`), or None.
 
-    Fonts installed after matplotlib built its font cache are found too: the system font folders
-    are scanned for the usual CJK font files, which are then registered with matplotlib.
+    The packaged file is registered with matplotlib's font manager on the first call. Only when it is
+    missing are the machine's fonts tried (:data:`CJK_FONTS`; fonts installed after matplotlib built its
+    font cache are found too: the system font folders are scanned for the usual CJK font files).
     """
+    if CJK_FONT_FILE.is_file():
+        _register_packaged_font()
+        return CJK_FONT_FAMILY
     known = {f.name for f in font_manager.fontManager.ttflist}
     found = next((name for name in CJK_FONTS if name in known), None)
     if found is None:
@@ -109,7 +139,23 @@ def cjk_font() -> str | None:
 
 
 def zh(text: str) -> str:
-    """``text`` as it can be drawn here: unchanged with a CJK font, else transliterated (no boxes)."""
+    """``text`` as it can be drawn here: unchanged with a CJK font, else transliterated (no boxes).
+
+    Parameters
+    ----------
+    text : str
+        The text.
+
+    Returns
+    -------
+    str
+        The text to draw.
+
+    Raises
+    ------
+    TypeError
+        If ``text`` is not a string.
+    """
     if not isinstance(text, str):
         raise TypeError(f"text must be a string, got {type(text).__name__}")
     if cjk_font() is not None or not _CJK_RUN.search(text):
@@ -123,6 +169,16 @@ def set_style(**overrides: Any) -> None:
     Call once at the top of a notebook, after ``%matplotlib inline``. Keyword
     arguments override single rcParams, with dots written as double underscores
     (``set_style(figure__dpi=120)``) or passed with ``**{"figure.dpi": 120}``.
+
+    Parameters
+    ----------
+    **overrides
+        rcParams to override, dots written as double underscores.
+
+    Raises
+    ------
+    ValueError
+        If an override names an unknown rcParam.
     """
     rc = dict(STYLE)
     cjk = cjk_font()
@@ -136,9 +192,47 @@ def set_style(**overrides: Any) -> None:
     mpl.rcParams.update(rc)
 
 
+def cjk_fallback(fig: Figure) -> Figure:
+    """Give every text of ``fig`` that holds Chinese the font list [its own font, the CJK font].
+
+    Its Latin stays in the figure's font and its Chinese is drawn (per glyph) from :func:`cjk_font` — also when
+    :func:`set_style` was never called (a generic family such as "sans-serif" does not fall back glyph by glyph).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
+    """
+    cjk = cjk_font()
+    if cjk is None:
+        return fig
+    for artist in fig.findobj(Text):
+        if _CJK_RUN.search(artist.get_text()) and cjk not in artist.get_fontfamily():
+            own = font_manager.get_font(font_manager.findfont(artist.get_fontproperties())).family_name
+            artist.set_fontfamily([own, cjk])
+    return fig
+
+
+class EditionFigure(Figure):
+    """A matplotlib ``Figure`` drawn in the edition's language (:func:`fogbook.viz.labels.localize`) with
+    the CJK font behind every Chinese text (:func:`cjk_fallback`), before each draw."""
+
+    def draw(self, renderer) -> None:
+        cjk_fallback(localize(self))
+        super().draw(renderer)
+
+
 def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=None, title: str | None = None,
                squeeze: bool = True, **kw: Any):
-    """Create a figure with a grid of axes; return ``(fig, axes)``.
+    """Create a figure with a grid of axes.
+
+    The figure is made with ``matplotlib.pyplot`` so that the notebook's inline backend shows it once at the
+    end of the cell; call ``plt.close(fig)`` when a loop makes many figures.
 
     Parameters
     ----------
@@ -154,9 +248,12 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=None, title: str | Non
         Passed to ``plt.subplots`` (``sharex``, ``sharey``, ``gridspec_kw``,
         ``subplot_kw={"projection": "3d"}``, ...).
 
-    The figure is made with ``matplotlib.pyplot`` so that the notebook's inline
-    backend shows it once at the end of the cell; call ``plt.close(fig)`` when a
-    loop makes many figures.
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure.
+    axes : matplotlib.axes.Axes or numpy.ndarray of Axes
+        Its axes.
     """
     nrows = check_int(nrows, "nrows", minimum=1)
     ncols = check_int(ncols, "ncols", minimum=1)
@@ -165,6 +262,7 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=None, title: str | Non
         figsize = (w * min(ncols, 2) * (0.75 if ncols > 1 else 1.0),
                    h * min(nrows, 3) * (0.75 if nrows > 1 else 1.0))
     kw.setdefault("layout", "constrained")
+    kw.setdefault("FigureClass", EditionFigure)    # drawn in the edition's language (viz.labels)
     fig, axes = plt.subplots(nrows, ncols, figsize=figsize, squeeze=squeeze, **kw)
     if title:
         fig.suptitle(title)
@@ -174,8 +272,21 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=None, title: str | Non
 def loglog_grid(ax, *, set_scale: bool = True, minor: bool = True):
     """Dress ``ax`` as a log-log plot (Allan deviation, PSD): log axes, major and minor grids.
 
-    Major grid lines are solid, minor ones dotted, so decades stay readable. With
-    ``set_scale=False`` the axis scales are left as they are. Returns ``ax``.
+    Major grid lines are solid, minor ones dotted, so decades stay readable.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    set_scale : bool
+        Set both scales to log (False leaves them as they are).
+    minor : bool
+        Draw the minor grid.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``.
     """
     if set_scale:
         ax.set_xscale("log")
@@ -196,8 +307,24 @@ def compact_ticks(axis, *, lo_exp: int = -2, hi_exp: int = 4):
     or >= ``hi_exp`` the labels are mantissas with one multiplier ("1e-3"), so a range of 0.0005 reads
     "-5 ... 5" and not "-0.0005": the labels never grow wider than the layout made room for, and a
     slider frame never has to lay the figure out again. The multiplier is drawn just inside the axes'
-    top-left corner, where the frozen layout always has room for it. Returns the formatter.
-    Raises ``ValueError`` for an x axis or ``lo_exp >= hi_exp``.
+    top-left corner, where the frozen layout always has room for it.
+
+    Parameters
+    ----------
+    axis : matplotlib.axis.YAxis
+        The y axis (``ax.yaxis``).
+    lo_exp, hi_exp : int
+        Orders of magnitude at and beyond which a multiplier is used.
+
+    Returns
+    -------
+    matplotlib.ticker.Formatter
+        The formatter set on ``axis``.
+
+    Raises
+    ------
+    ValueError
+        For an x axis or ``lo_exp >= hi_exp``.
     """
     if getattr(axis, "axis_name", None) != "y":
         raise ValueError(f"compact_ticks needs a y axis (ax.yaxis), got {axis!r}")
@@ -224,8 +351,17 @@ def _unit_factor(unit: str) -> float:
 def unit_formatter(unit: str, fmt: str | None = None):
     """Tick formatter showing SI data in ``unit``: label = format(value_SI / factor(unit)).
 
-    ``fmt`` is a ``str.format`` spec such as ``"{:.1f}"``; default ``"{:g}"``.
-    Returns a ``matplotlib.ticker.FuncFormatter``.
+    Parameters
+    ----------
+    unit : str
+        A :mod:`fogbook.units` unit string.
+    fmt : str, optional
+        ``str.format`` spec such as ``"{:.1f}"``; default ``"{:g}"``.
+
+    Returns
+    -------
+    matplotlib.ticker.FuncFormatter
+        The formatter.
     """
     factor = _unit_factor(unit)
     pattern = fmt or "{:g}"
@@ -239,12 +375,34 @@ def unit_formatter(unit: str, fmt: str | None = None):
 
 
 def deg_formatter(fmt: str | None = None):
-    """Formatter showing radian data in degrees (see :func:`unit_formatter`)."""
+    """Formatter showing radian data in degrees (see :func:`unit_formatter`).
+
+    Parameters
+    ----------
+    fmt : str, optional
+        ``str.format`` spec such as ``"{:.1f}"``; default ``"{:g}"``.
+
+    Returns
+    -------
+    matplotlib.ticker.FuncFormatter
+        The formatter.
+    """
     return unit_formatter("deg", fmt)
 
 
 def arcsec_formatter(fmt: str | None = None):
-    """Formatter showing radian data in arc-seconds (see :func:`unit_formatter`)."""
+    """Formatter showing radian data in arc-seconds (see :func:`unit_formatter`).
+
+    Parameters
+    ----------
+    fmt : str, optional
+        ``str.format`` spec such as ``"{:.1f}"``; default ``"{:g}"``.
+
+    Returns
+    -------
+    matplotlib.ticker.FuncFormatter
+        The formatter.
+    """
     return unit_formatter("arcsec", fmt)
 
 
@@ -273,9 +431,12 @@ def unit_axis(ax, which: str = "y", unit: str = "deg", *, label: str | None = No
               fmt: str | None = None, nbins: int | str = "auto"):
     """Show the SI data of one axis of ``ax`` in ``unit`` (ticks on round values of that unit).
 
+    Works on linear and log axes (call after setting the scale).
+
     Parameters
     ----------
-    ax : matplotlib Axes
+    ax : matplotlib.axes.Axes
+        The axes.
     which : {"x", "y"}
         Axis to convert.
     unit : str
@@ -287,7 +448,10 @@ def unit_axis(ax, which: str = "y", unit: str = "deg", *, label: str | None = No
     nbins : int or "auto"
         Target number of intervals for linear axes.
 
-    Works on linear and log axes (call after setting the scale). Returns ``ax``.
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``.
     """
     check_choice(which, "which", ("x", "y"))
     factor = _unit_factor(unit)
@@ -307,10 +471,44 @@ def unit_axis(ax, which: str = "y", unit: str = "deg", *, label: str | None = No
 
 
 def deg_axis(ax, which: str = "y", *, label: str | None = None, fmt: str | None = None):
-    """Show radian data of ``ax``'s ``which`` axis in degrees (see :func:`unit_axis`)."""
+    """Show radian data of ``ax``'s ``which`` axis in degrees (see :func:`unit_axis`).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    which : {"x", "y"}
+        Axis to convert.
+    label : str, optional
+        Axis label; the unit is appended in brackets.
+    fmt : str, optional
+        ``str.format`` spec for the tick labels.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``.
+    """
     return unit_axis(ax, which, "deg", label=label, fmt=fmt)
 
 
 def arcsec_axis(ax, which: str = "y", *, label: str | None = None, fmt: str | None = None):
-    """Show radian data of ``ax``'s ``which`` axis in arc-seconds (see :func:`unit_axis`)."""
+    """Show radian data of ``ax``'s ``which`` axis in arc-seconds (see :func:`unit_axis`).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes.
+    which : {"x", "y"}
+        Axis to convert.
+    label : str, optional
+        Axis label; the unit is appended in brackets.
+    fmt : str, optional
+        ``str.format`` spec for the tick labels.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``.
+    """
     return unit_axis(ax, which, "arcsec", label=label, fmt=fmt)

@@ -23,10 +23,35 @@ def _running_mean(x: np.ndarray, n: int) -> np.ndarray:
 
 def plot_thermal_test(record: ThermalRecord, model: ThermalModel, *, rate=None, run: int = 0,
                       smooth_s: float = 300.0):
-    """Thermal test through time: (a) chamber and coil temperature; (b) the output minus the input rate (a
-    ``smooth_s`` running mean of run ``run``), the simulated thermal bias and the fitted model's bias; (c) the
-    compensated rate minus the input, same running mean. ``rate`` is the dT/dt the model uses (default the
-    record's exact one)."""
+    """Thermal test through time, before and after compensation.
+
+    Three panels: (a) chamber and coil temperature; (b) the output minus the input rate (a running mean),
+    the simulated thermal bias and the fitted model's bias; (c) the compensated rate minus the input, same
+    running mean.
+
+    Parameters
+    ----------
+    record : fogbook.sim.thermal.ThermalRecord
+        The simulated thermal test.
+    model : fogbook.thermal.ThermalModel
+        The fitted compensation model.
+    rate : array_like, optional
+        The dT/dt the model uses (K/s); default the record's exact one.
+    run : int
+        Which run of the record to draw.
+    smooth_s : float
+        Length of the running mean (s).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The three-panel figure.
+
+    Raises
+    ------
+    TypeError
+        If ``record`` is not a ``ThermalRecord`` or ``model`` not a ``ThermalModel``.
+    """
     if not isinstance(record, ThermalRecord) or not isinstance(model, ThermalModel):
         raise TypeError("plot_thermal_test needs a ThermalRecord and a ThermalModel")
     out = np.atleast_2d(record.output)[check_int(run, "run", minimum=0)]
@@ -57,9 +82,32 @@ def plot_thermal_test(record: ThermalRecord, model: ThermalModel, *, rate=None, 
 
 
 def plot_thermal_allan(taus, curves: dict, closed_form=None, *, title: str = ""):
-    """Allan deviation (°/h) before and after compensation: for each label in ``curves`` an array (runs, n_tau)
-    of Allan deviations (rad/s) on ``taus`` (s), drawn as the ensemble's square root of the mean Allan variance
-    (line) and its min-max range (shaded); ``closed_form`` (n_tau,) rad/s the gyro's own noise (dashed)."""
+    """Allan deviation (°/h) before and after compensation.
+
+    Each curve is drawn as the ensemble's square root of the mean Allan variance (line) and its min-max range
+    (shaded).
+
+    Parameters
+    ----------
+    taus : array_like
+        Cluster times (s).
+    curves : dict of str to array_like
+        Label → Allan deviations (rad/s), shape (runs, n_tau).
+    closed_form : array_like, optional
+        (n_tau,) the gyro's own noise (rad/s), drawn dashed.
+    title : str
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+
+    Raises
+    ------
+    ValueError
+        If a curve does not have one column per tau.
+    """
     t = as_array(taus, "taus", ndim=1)
     fig, ax = new_figure(figsize=(7, 4.5))
     for i, (label, adev) in enumerate(curves.items()):

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import pytest
 
+from fogbook.book.i18n import install_lab_font
+
 ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "build" / "browser"
 TOKEN = "fogbook-browser-tests"
@@ -93,6 +95,7 @@ def lab(chromium, tmp_path_factory):
     served = tmp / "notebooks"
     shutil.copytree(ROOT / "notebooks", served, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
     _write_settings(tmp / "settings")
+    install_lab_font(tmp / "config")        # the Chinese edition's font, served by --LabApp.custom_css
     port = _free_port()
     env = dict(os.environ, JUPYTER_CONFIG_DIR=str(tmp / "config"), JUPYTER_DATA_DIR=str(tmp / "data"),
                JUPYTER_RUNTIME_DIR=str(tmp / "runtime"), JUPYTERLAB_WORKSPACES_DIR=str(tmp / "workspaces"))
@@ -102,7 +105,7 @@ def lab(chromium, tmp_path_factory):
         [sys.executable, "-m", "jupyterlab", "--no-browser", "--allow-root", "--ServerApp.ip=127.0.0.1",
          f"--ServerApp.port={port}", f"--IdentityProvider.token={TOKEN}", f"--ServerApp.root_dir={served}",
          f"--LabApp.user_settings_dir={tmp / 'settings'}", f"--LabApp.workspaces_dir={tmp / 'workspaces'}",
-         "--LabApp.expose_app_in_browser=True", "--LabApp.news_url=", "--ServerApp.open_browser=False"],
+         "--LabApp.expose_app_in_browser=True", "--LabApp.custom_css=True", "--LabApp.news_url=", "--ServerApp.open_browser=False"],
         env=env, stdout=log, stderr=subprocess.STDOUT)
     base = f"http://127.0.0.1:{port}"
     try:
