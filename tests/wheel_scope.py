@@ -27,6 +27,9 @@ NEEDS_MORE = {
     "tests/test_course.py::test_slides_are_reveal_js": "jupyter-server-mathjax (the slides' offline MathJax)",
     "tests/test_notebook_stability.py": "nbval (it runs pytest with the project's nbval options)",
     "tests/test_i18n_docs.py": "a checkout: it reads README.md and notebooks/COURSE.md beside the package",
+    "tests/test_reproduce_editions.py": "the notebook stack (fogbook.book.reproduce runs notebooks)",
+    "tests/test_gallery_editions.py": "a checkout: the Chinese claims catalogue notebooks/zh/claims.json",
+    "tests/test_package_data.py": "a checkout and setuptools: it tests the build backend and the editable install",
     "tests/test_viz_fonts.py::test_chinese_draws_from_the_packaged_font_with_no_system_font":
         "the source tree: it puts the tree on PYTHONPATH for its subprocess",
 }

@@ -131,15 +131,22 @@ def lab(chromium, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def browser(chromium):
+def playwright_session(chromium):
+    """The one Playwright of the session (its sync API allows one per thread): every browser is launched
+    from it."""
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
+        yield pw
+
+
+@pytest.fixture(scope="session")
+def browser(chromium, playwright_session):
+    b = playwright_session.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+    try:
+        yield b
+    finally:
+        b.close()
 
 
 class Offline:

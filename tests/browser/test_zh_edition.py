@@ -43,23 +43,21 @@ _TOFU_CHECK = """async (selector) => {
 
 
 @pytest.fixture(scope="module")
-def cjk_free_browser(chromium, tmp_path_factory):
-    """A Chromium whose fontconfig knows DejaVu only: no system CJK font."""
-    from playwright.sync_api import sync_playwright
-
+def cjk_free_browser(chromium, playwright_session, tmp_path_factory):
+    """A Chromium whose fontconfig knows DejaVu only: no system CJK font (launched from the session's one
+    Playwright, beside the other tests' browser)."""
     if not DEJAVU.is_dir():
         pytest.skip(f"the fontconfig of this test lists {DEJAVU}, which this machine lacks")
     tmp = tmp_path_factory.mktemp("fontconfig")
     conf = tmp / "fonts.conf"
     conf.write_text(f'<?xml version="1.0"?>\n<fontconfig><dir>{DEJAVU}</dir><cachedir>{tmp / "cache"}</cachedir>'
                     "</fontconfig>\n", encoding="utf-8")
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS, env={"FONTCONFIG_FILE": str(conf),
-                                                                                 "HOME": str(tmp)})
-        try:
-            yield b
-        finally:
-            b.close()
+    b = playwright_session.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS,
+                                           env={"FONTCONFIG_FILE": str(conf), "HOME": str(tmp)})
+    try:
+        yield b
+    finally:
+        b.close()
 
 
 @pytest.fixture
