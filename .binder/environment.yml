@@ -19,11 +19,11 @@ dependencies:
   - jupyterlab>=4.0
   - nbclient>=0.9
   - nbformat>=5.9
-  - nbconvert>=7.0
+  - nbconvert>=7.1
   - ipykernel>=6.25
   - jupyter-server-mathjax>=0.2.6
-  - mistune>=2.0
-  - sphinx>=7.2
+  - mistune>=2.0.3
+  - sphinx>=7.2.5
   - numpydoc>=1.6
   # the `test` extra
   - pytest>=8.0
@@ -32,6 +32,7 @@ dependencies:
   - h5py>=3.0
   - jsonschema>=4.0
   - pyyaml>=6.0
+  - setuptools>=77
   # the `course` extra (lecturers: fogbook course release through nbgrader, autograding a course)
   - nbgrader>=0.9
   - pip:

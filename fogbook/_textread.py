@@ -27,6 +27,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -87,12 +88,20 @@ def _pandas(size: int):
     return pandas
 
 
+def _exact_float_option(pd) -> dict:
+    """The ``read_csv`` option that makes pandas round every number as Python's ``float`` (and ``np.loadtxt``)
+    does: before pandas 3.1 the default parser is off by an ulp for some numbers, and ``float_precision=
+    "round_trip"`` is needed; from 3.1 on the default is exact and the option is deprecated."""
+    major, minor = (int(part) for part in re.match(r"(\d+)\.(\d+)", pd.__version__).groups())   # "3.1.0rc1" too
+    return {"float_precision": "round_trip"} if (major, minor) < (3, 1) else {}
+
+
 def _read_csv(pd, source, delimiter: str | None) -> np.ndarray | None:
     """pandas' C reader on ``source`` with nothing interpreted (quotes, comments, missing values), or None."""
     try:
         frame = pd.read_csv(source, header=None, sep=r"\s+" if delimiter is None else delimiter, engine="c",
                             dtype=np.float64, quoting=csv.QUOTE_NONE, na_filter=False, comment=None,
-                            skip_blank_lines=True)
+                            skip_blank_lines=True, **_exact_float_option(pd))
     except ValueError:              # a value that is not a number, a row of other length, no data (all ValueErrors)
         return None
     return frame.to_numpy(dtype=np.float64)

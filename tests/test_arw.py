@@ -360,7 +360,7 @@ def test_simulate_los_matches_forced_response_and_seeds():
     dsys = ct.sample_system(ct.tf([-2 * np.pi * 50.0], [1.0, 2 * np.pi * 50.0, (2 * np.pi) ** 2 * 100.0]), 1 / 500.0,
                             method="zoh")
     u = np.random.default_rng(3).standard_normal(t.size) * N01 * np.sqrt(500.0)
-    ref = np.squeeze(ct.forced_response(dsys, timepts=t, inputs=u).outputs)
+    ref = np.squeeze(ct.forced_response(dsys, t, u).outputs)
     assert np.max(np.abs(th - ref)) < 1e-8 * np.std(ref)
     _, many = arw.simulate_los(N01, 2.0, 50.0, 20.0, 500.0, seeds=[7, 3])
     assert many.shape == (2, t.size)

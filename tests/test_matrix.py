@@ -1,5 +1,6 @@
-"""The version matrix job (``tools/matrix.py``, issue 26 item 5): the oldest leg pins each core dependency to the
-lower bound ``pyproject.toml`` declares. The legs themselves are run by hand (environment.md, "The version
+"""The version matrix job (``tools/matrix.py``, issue 26 item 5): the oldest leg pins each core dependency, and each
+requirement of the extras a user installs (``notebooks``, ``fastcsv``), to the lower bound ``pyproject.toml``
+declares. The legs themselves are run by hand (environment.md, "The version
 matrix"); here only what decides their versions is checked, against ``packaging``'s reading of the same
 requirements (an independent PEP 440 / PEP 508 parser)."""
 from __future__ import annotations
@@ -67,3 +68,13 @@ def test_legs_name_the_interpreters_and_version_choices(matrix, monkeypatch, tmp
     assert legs["oldest"].pip_args == ("-c", str(constraints))
     assert constraints.read_text().split() == matrix.lower_bound_pins(matrix.declared_dependencies())
     assert "--upgrade" in legs["newest"].pip_args
+
+
+def test_the_user_facing_extras_are_pinned_and_the_test_tools_are_not(matrix):
+    project = matrix.tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    names = {Requirement(r).name for r in matrix.declared_dependencies()}
+    for extra in ("notebooks", "fastcsv"):
+        assert {Requirement(r).name for r in project["optional-dependencies"][extra]} <= names
+    assert {Requirement(r).name for r in project["dependencies"]} <= names
+    assert "pytest" not in names and "statsmodels" not in names
+    assert set(matrix.PINNED_EXTRAS) <= set(matrix.INSTALLED_EXTRAS)

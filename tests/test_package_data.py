@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import ast
 import fnmatch
-import importlib.util
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -20,11 +22,32 @@ from fogbook.book import glossary, paths
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _backend():
-    spec = importlib.util.spec_from_file_location("fogbook_build", ROOT / "tools" / "packaging" / "fogbook_build.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+_BACKEND_PROBE = r"""
+import importlib.util, json, sys
+from pathlib import Path
+spec = importlib.util.spec_from_file_location("fogbook_build", sys.argv[1])
+backend = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(backend)
+out = {"shipped": [p.as_posix() for p in backend.shipped_files(Path(sys.argv[2]))], "patterns": list(backend.SHIPPED)}
+try:
+    backend.shipped_files(Path(sys.argv[3]))
+    out["empty_folder"] = ""
+except FileNotFoundError as exc:
+    out["empty_folder"] = str(exc)
+print(json.dumps(out))
+"""
+
+
+@pytest.fixture(scope="module")
+def backend(tmp_path_factory):
+    """What the build backend (tools/packaging/fogbook_build.py) ships from this checkout and from an empty
+    folder, asked in a fresh interpreter as pip's isolated build asks it: in this process another test may have
+    imported the standard library's distutils, which setuptools' own copy refuses to replace on Python 3.10."""
+    empty = tmp_path_factory.mktemp("empty")
+    run = subprocess.run([sys.executable, "-c", _BACKEND_PROBE, str(ROOT / "tools" / "packaging" / "fogbook_build.py"),
+                          str(ROOT), str(empty)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    return json.loads(run.stdout.strip().splitlines()[-1])
 
 
 def test_a_checkout_reads_its_own_files():
@@ -78,8 +101,8 @@ def _resource_names() -> set[str]:
     return names
 
 
-def test_the_build_ships_every_file_the_package_asks_for():
-    shipped = [p.as_posix() for p in _backend().shipped_files(ROOT)]
+def test_the_build_ships_every_file_the_package_asks_for(backend):
+    shipped = backend["shipped"]
     asked = _resource_names()
     assert {"data/glossary.csv", "notebooks/exercises", "data"} <= asked
     for name in asked:          # a file itself, or a folder the shipped files lie in
@@ -88,13 +111,11 @@ def test_the_build_ships_every_file_the_package_asks_for():
         assert needed in shipped
 
 
-def test_the_shipped_globs_each_match_a_file_and_a_lost_one_stops_the_build(tmp_path):
-    backend = _backend()
-    for pattern in backend.SHIPPED:
+def test_the_shipped_globs_each_match_a_file_and_a_lost_one_stops_the_build(backend):
+    for pattern in backend["patterns"]:
         assert [p for p in ROOT.glob(pattern) if p.is_file()], pattern
-    assert not [p for p in backend.shipped_files(ROOT) if fnmatch.fnmatch(p.name, "*.py[co]")]
-    with pytest.raises(FileNotFoundError, match="matches no file"):
-        backend.shipped_files(tmp_path)
+    assert not [p for p in backend["shipped"] if fnmatch.fnmatch(p.rsplit("/", 1)[-1], "*.py[co]")]
+    assert "matches no file" in backend["empty_folder"]
 
 
 def test_wheel_stage_and_checkout_stage_split_the_tests_without_gap():

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import re
 
 import nbformat
 import pytest
@@ -54,7 +55,7 @@ def test_chinese_edition_runs_in_chinese_and_links_to_the_english_page(folders):
     assert code == 1                                    # the tofu notebook fails
     assert _printed(build / "zh" / "notebooks" / f"{NAME}.ipynb").strip() == "zh"
     result = json.loads((build / "zh" / "results" / f"{TOFU}.json").read_text(encoding="utf-8"))
-    assert not result["ok"] and "missing from font" in result["error"]
+    assert not result["ok"] and re.search(r"Glyph \d+ .* missing from (current )?font", result["error"])
     page = (build / "zh" / "html" / f"{NAME}.html").read_text(encoding="utf-8")
     assert f'href="../../html/{NAME}.html"' in page and "English edition" in page
     assert G.CJK_FONT_FAMILY in page                    # the page carries its own Chinese glyphs
@@ -81,9 +82,32 @@ def test_edition_links_and_names():
     assert G.cjk_font_css("no Chinese here") == ""
 
 
+def test_chinese_written_as_character_references_gets_the_font_too():
+    """nbconvert 7.1 writes a notebook's Chinese as character references (&#38464;&#34746; for 陀螺): the page
+    needs the font as much as when the characters stand as they are, subset to the same glyphs."""
+    direct, escaped = G.cjk_font_css("<h1>陀螺</h1>"), G.cjk_font_css("<h1>&#38464;&#34746;</h1>")
+    assert G.CJK_FONT_FAMILY in escaped and escaped == direct
+
+
 def test_lang_option_is_checked(folders):
     nbs, build = folders
     with pytest.raises(ValueError, match="lang must be one of"):
         R.reproduce_editions(nbs, build, lang="fr")
     with pytest.raises(R.UnknownNotebookError, match="no notebook matches"):
         R.reproduce_editions(nbs, build, lang="zh", only=["nothing-like-this"])
+
+
+def test_both_editions_share_one_pool(folders, tmp_path):
+    """--lang all runs the two editions' notebooks as one queue (one count, each line tagged with its
+    edition) and still writes each edition's own gallery and ledger."""
+    nbs, _ = folders
+    build = tmp_path / "both"
+    buf = io.StringIO()
+    with contextlib.redirect_stderr(io.StringIO()):
+        reports = R.reproduce_editions(nbs, build, lang="all", jobs=2, timeout=120, out=buf)
+    assert [r.edition for r in reports] == ["en", "zh"]
+    progress = [ln for ln in buf.getvalue().splitlines() if ln.startswith("[")]
+    assert sorted(ln.split("]")[0] for ln in progress) == ["[1/3", "[2/3", "[3/3"]
+    assert sum(" en " in ln for ln in progress) == 1 and sum(" zh " in ln for ln in progress) == 2
+    assert (build / "index.html").is_file() and (build / "zh" / "index.html").is_file()
+    assert reports[1].failed == [TOFU] and reports[0].failed == []

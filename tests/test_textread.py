@@ -118,6 +118,20 @@ def test_columns_not_read_may_hold_text(tmp_path):
     assert same(got, np.array([[1.0, 2.0], [3.0, 4.0]]))
 
 
+def test_every_number_rounds_as_python_float(tmp_path):
+    """Shortest-repr and 10-digit numbers over 18 decades read bit for bit as ``float`` reads them: pandas
+    before 3.1 rounds some of them an ulp off unless asked for its exact parser (seen with pandas 2.3.3 and
+    3.0.0 in the version matrix, ``tools/matrix.py``)."""
+    rng = np.random.default_rng(26)
+    values = rng.standard_normal((3000, 3)) * 10.0 ** rng.integers(-12, 6, (3000, 3))
+    for text in ("\n".join(",".join(repr(float(v)) for v in row) for row in values) + "\n",
+                 "\n".join(",".join(f"{v:.9e}" for v in row) for row in values) + "\n"):
+        path = tmp_path / "n.csv"
+        path.write_text(text)
+        want = np.array([[float(c) for c in line.split(",")] for line in text.splitlines()])
+        assert same(fast(path, text, 3, ",", False), want)
+
+
 def test_random_tables(tmp_path, engine):
     """Hundreds of seeded tables mixing every case above, in blocks that cut lines anywhere."""
     rnd = random.Random(22)
@@ -189,3 +203,12 @@ def test_a_malformed_line_deep_in_a_long_record_is_named(long_csv, tmp_path):
         read_imu_csv(bad, fs=100.0, unit="rad/s")
     with pytest.raises(ValueError, match=r"line 100001: expected 4 columns, got 3"):
         text_to_columns(bad, tmp_path / "c.f64", delimiter=",")
+
+
+@pytest.mark.parametrize("version, option", [("2.2.2", {"float_precision": "round_trip"}),
+                                             ("3.0.0", {"float_precision": "round_trip"}),
+                                             ("3.1.0rc1", {}), ("3.1.2", {}), ("4.0.0.dev0+12.g1234", {})])
+def test_pandas_is_asked_for_its_exact_parser_before_3_1(version, option):
+    class FakePandas:
+        __version__ = version
+    assert T._exact_float_option(FakePandas) == option

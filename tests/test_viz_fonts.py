@@ -73,7 +73,9 @@ text = "光纤陀螺 · 零偏不稳定性 (°/h)"
 with warnings.catch_warnings(record=True) as control:
     warnings.simplefilter("always")
     fig, ax = plt.subplots(); ax.set_title(text); fig.canvas.draw(); plt.close(fig)
-out["control_warnings"] = [str(w.message) for w in control if "missing from font" in str(w.message)]
+# matplotlib 3.9 on: "Glyph N (...) missing from font(s) X."; 3.8: "Glyph N (...) missing from current font."
+glyph = lambda w: str(w.message).startswith("Glyph") and " missing from " in str(w.message)
+out["control_warnings"] = [str(w.message) for w in control if glyph(w)]
 from fogbook.viz import style as S
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
@@ -81,7 +83,7 @@ with warnings.catch_warnings(record=True) as caught:
     fig.savefig(sys.argv[1] + ".png"); fig.savefig(sys.argv[1] + ".pdf"); plt.close(fig)
     S.set_style()
     fig, ax = plt.subplots(); ax.set_title(text); fig.canvas.draw(); plt.close(fig)
-out["warnings"] = [str(w.message) for w in caught if "missing from font" in str(w.message)]
+out["warnings"] = [str(w.message) for w in caught if glyph(w)]
 out["cjk"] = fm.findfont(fm.FontProperties(family=S.cjk_font()), fallback_to_default=False)
 print(json.dumps(out))
 """
@@ -124,4 +126,5 @@ def test_bold_chinese_text_is_drawn_without_a_font_weight_warning(caplog):
         fig.canvas.draw()
     assert not [r for r in caplog.records if "findfont" in r.getMessage()], caplog.text
     weights = {f.weight for f in font_manager.fontManager.ttflist if Path(f.fname) == S.CJK_FONT_FILE}
-    assert {400, 700} <= {font_manager._normalize_weight(w) for w in weights}
+    numeric = {w if isinstance(w, int) else font_manager.weight_dict[w] for w in weights}   # "bold" -> 700
+    assert {400, 700} <= numeric

@@ -4,18 +4,20 @@ core dependencies, and on the newest Python with the newest releases (issue 26, 
     python tools/matrix.py [oldest|newest ...] [--python-oldest PATH] [--python-newest PATH] [--workers N]
 
 Each leg creates (anew) a virtual environment in ``build/matrix/<leg>/``, installs fogbook into it (editable,
-with the extras every checkout installs) and runs the unit tests and every notebook through nbval; the
+with the extras every checkout installs, and ``fastcsv``) and runs the unit tests and every notebook through nbval; the
 real-browser tests are left out (``-m "not browser"``). The legs run one after the other.
 
 * ``oldest``: the oldest Python ``requires-python`` allows, with each core dependency (``[project]
-  dependencies``) pinned to its declared lower bound through a constraints file (``pip install -c``,
-  written to ``build/matrix/oldest-constraints.txt``); the extras resolve to what suits those pins.
+  dependencies``) and each requirement of the user-facing extras :data:`PINNED_EXTRAS` pinned to its
+  declared lower bound through a constraints file (``pip install -c``, written to
+  ``build/matrix/oldest-constraints.txt``); the test suite's own tools (the ``test`` extra) resolve to what
+  suits those pins.
 * ``newest``: the newest Python, every package at its newest release (``pip install --upgrade``).
 
 The interpreters default to the pyenv paths of this machine's image; name others with ``--python-oldest`` /
 ``--python-newest``. Each leg prints the versions it ran (``pip freeze`` of the packages in :data:`REPORTED`)
 and pytest's summary; the exit code is non-zero when any leg failed. Only the standard library (and, on Python
-3.10, the TOML reader pip vendors) is used, so any Python >= 3.10 runs the driver.
+3.10, tomli or the copy of it pip vendors) is used, so any Python >= 3.10 runs the driver.
 """
 from __future__ import annotations
 
@@ -30,13 +32,21 @@ from run import BASE_EXTRAS, ROOT, venv_python
 
 try:
     import tomllib
-except ModuleNotFoundError:          # Python 3.10: the copy pip vendors
-    from pip._vendor import tomli as tomllib
+except ModuleNotFoundError:  # Python 3.10: tomli where it is installed (pytest requires it), else pip's copy
+    try:
+        import tomli as tomllib
+    except ModuleNotFoundError:
+        from pip._vendor import tomli as tomllib
 
 MATRIX_DIR = ROOT / "build" / "matrix"
 #: the packages whose installed versions each leg reports
-REPORTED = ("numpy", "scipy", "matplotlib", "filterpy", "control", "anyascii", "ipywidgets", "nbval",
-            "jupyterlab", "pytest", "pytest-xdist")
+REPORTED = ("numpy", "scipy", "matplotlib", "filterpy", "control", "anyascii", "pandas", "ipywidgets",
+            "jupyterlab", "nbclient", "nbformat", "nbconvert", "ipykernel", "jupyter-server-mathjax", "mistune",
+            "sphinx", "numpydoc", "nbval", "pytest", "pytest-xdist")
+#: the extras whose lower bounds the oldest leg pins too: what a user installs (the test tools are not a claim)
+PINNED_EXTRAS = ("notebooks", "fastcsv")
+#: the extras each leg installs: a checkout's, and pandas' engine so that both text readers are tested
+INSTALLED_EXTRAS = (*BASE_EXTRAS, "fastcsv")
 DEFAULT_PYTHONS = {"oldest": "/root/.pyenv/versions/3.10.13/bin/python",
                    "newest": "/root/.pyenv/versions/3.13.0/bin/python"}
 _REQUIREMENT = re.compile(r"^\s*([A-Za-z0-9][A-Za-z0-9._-]*)\s*(.*)$")
@@ -71,9 +81,13 @@ def lower_bound_pins(dependencies: list[str]) -> list[str]:
     return pins
 
 
-def declared_dependencies(pyproject: Path = ROOT / "pyproject.toml") -> list[str]:
-    """The core dependencies ``[project] dependencies`` of ``pyproject``."""
-    return tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]["dependencies"]
+def declared_dependencies(pyproject: Path = ROOT / "pyproject.toml",
+                          extras: tuple[str, ...] = PINNED_EXTRAS) -> list[str]:
+    """The core dependencies ``[project] dependencies`` of ``pyproject`` and the requirements of its optional
+    dependency groups ``extras``."""
+    project = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]
+    return [*project["dependencies"],
+            *(requirement for extra in extras for requirement in project["optional-dependencies"][extra])]
 
 
 def legs(pythons: dict[str, str]) -> dict[str, Leg]:
@@ -96,7 +110,7 @@ def install(leg: Leg) -> Path:
     subprocess.run([leg.python, "-m", "venv", "--clear", str(venv_dir)], check=True)
     python = venv_python(venv_dir)
     subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--upgrade", "pip"], check=True)
-    extras = ",".join(BASE_EXTRAS)
+    extras = ",".join(INSTALLED_EXTRAS)
     subprocess.run([str(python), "-m", "pip", "install", "--quiet", *leg.pip_args, "-e", f".[{extras}]"],
                    check=True, cwd=ROOT)
     return python
@@ -119,7 +133,7 @@ def run_leg(leg: Leg, workers: int) -> int:
     python = install(leg)
     report_versions(python)
     return _run([str(python), "-m", "pytest", "-n", str(workers), "-m", "not browser",
-                 "-q", "--ignore=tests/browser"])
+                 "-q", "-rfEs", "--tb=short", "--ignore=tests/browser"])
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -323,8 +323,9 @@ def edition_link_html(edition: str) -> str:
 def cjk_font_css(text: str) -> str:
     """A ``<style>`` giving a page the packaged CJK font, subset to the Chinese characters of ``text`` and
     embedded as a data URL (a page opened from the file system may not load a font file beside it);
-    empty when ``text`` has no Chinese."""
-    chars = sorted(set(_CJK_CHAR.findall(text)))
+    empty when ``text`` has no Chinese. Character references count as the characters they stand for (nbconvert
+    7.1 writes a notebook's Chinese headings as ``&#19968;...``)."""
+    chars = sorted(set(_CJK_CHAR.findall(html.unescape(text))))
     if not chars:
         return ""
     options = _subset.Options()

@@ -34,12 +34,13 @@ import copy
 import html
 import json
 import math
+import multiprocessing
 import os
 import re
 import shutil
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -551,23 +552,115 @@ tr.notrun { color: #888; }"""
 
 # --------------------------------------------------------------------------- driver
 
-def _progress_line(i: int, n: int, r: NotebookResult, width: int, budget: float) -> str:
+def _progress_line(i: int, n: int, r: NotebookResult, width: int, budget: float, tag: str = "") -> str:
     flag = f"  (over the {budget:g} s budget)" if r.seconds > budget else ""
-    line = f"[{i:>{len(str(n))}}/{n}] {r.name:<{width}} {r.seconds:6.1f} s  {r.status}{flag}"
+    line = f"[{i:>{len(str(n))}}/{n}] {tag}{r.name:<{width}} {r.seconds:6.1f} s  {r.status}{flag}"
     if not r.ok:
         line += f"\n        {r.error}"
     return line
 
 
 def _write_api_reference(build: Path, out: TextIO) -> None:
-    """Build ``build/api/`` (the notebooks' MathJax copy draws its maths); one line of output, warnings to a log."""
+    """Build ``build/api/`` (the notebooks' MathJax copy draws its maths); one line of output, warnings to a log.
+
+    Sphinx runs in a child interpreter: its work is pure Python, and in this process it would hold the lock
+    the threads that drive the notebook kernels and write their pages need.
+    """
     t0 = time.perf_counter()
-    api = build_api(build / "api", build / "mathjax")
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as child:
+        api = child.submit(build_api, build / "api", build / "mathjax").result()
     log = build / "logs" / "api.log"
     log.write_text("".join(entry + "\n" for entry in api.warnings), encoding="utf-8")
     note = f"; {len(api.warnings)} Sphinx warning(s) in {log}" if api.warnings else ""
     print(f"API reference: {len(api.modules)} modules in {time.perf_counter() - t0:.1f} s -> {api.index}{note}",
           file=out, flush=True)
+
+
+@dataclass
+class _Plan:
+    """One edition's run: its notebook folder, build folder, all its notebooks and those chosen to run."""
+
+    folder: Path
+    build: Path
+    edition: str
+    notebooks: list[Path]
+    chosen: list[Path]
+    api: bool                    # whether this run (re)writes the API reference into build/api
+
+
+def _plan(notebooks_dir: str | Path | None, build: str | Path | None, only: Iterable[str] | None, edition: str,
+          out: TextIO) -> _Plan:
+    """Check one edition's arguments, create its build folder and say what will run."""
+    edition = check_language(edition, "edition")
+    folder = Path(notebooks_dir) if notebooks_dir is not None else default_notebooks_dir()
+    all_nbs = find_notebooks(folder)
+    if not all_nbs:
+        raise FileNotFoundError(f"no notebooks (*.ipynb) in {folder}")
+    chosen = select_notebooks(all_nbs, only)
+    build = Path(build) if build is not None else folder.resolve().parent / "build"
+    _Build(build).create()
+    install_mathjax(build)
+    # the reference documents this package, so it comes with the project's own notebooks (not a lecturer's
+    # folder or the tests' scratch notebooks); a partial run makes it only when it is missing
+    own_notebooks = folder.resolve() == default_notebooks_dir().resolve()
+    api = edition == "en" and own_notebooks and (only is None or not (build / "api" / "index.html").is_file())
+    print(f"fogbook reproduce: {len(chosen)} notebook(s) from {folder} -> {build}", file=out, flush=True)
+    return _Plan(folder, build, edition, all_nbs, chosen, api)
+
+
+def _run_plans(plans: Sequence[_Plan], *, jobs: int, timeout: float, budget: float,
+               out: TextIO) -> list[tuple[dict[Path, NotebookResult], float]]:
+    """Run every plan's notebooks (and the API reference a plan asks for) in one pool of ``jobs`` workers.
+
+    One pool for all editions keeps every worker busy until the last task: the API reference, the longest
+    task, goes in first, then the notebooks edition by edition. Returns, per plan, its results and the time
+    from the start until its last notebook finished (s).
+    """
+    tagged = len(plans) > 1
+    width = max((len(p.stem) for plan in plans for p in plan.chosen), default=10)
+    total = sum(len(plan.chosen) for plan in plans)
+    results: list[dict[Path, NotebookResult]] = [{} for _ in plans]
+    elapsed = [0.0 for _ in plans]
+    t0 = time.perf_counter()
+    with ThreadPoolExecutor(max_workers=jobs) as pool:
+        api = [pool.submit(_write_api_reference, plan.build, out) for plan in plans if plan.api]
+        futures = {pool.submit(run_notebook, path, plan.build, timeout=timeout, edition=plan.edition): (k, path)
+                   for k, plan in enumerate(plans) for path in plan.chosen}
+        for done, fut in enumerate(as_completed(futures), start=1):
+            k, path = futures[fut]
+            r = fut.result()
+            results[k][path] = r
+            elapsed[k] = time.perf_counter() - t0
+            tag = f"{plans[k].edition} " if tagged else ""
+            print(_progress_line(done, total, r, width, budget, tag), file=out, flush=True)
+        for fut in api:
+            fut.result()
+    return list(zip(results, elapsed))
+
+
+def _finish(plan: _Plan, results: dict[Path, NotebookResult], elapsed: float, budget: float,
+            out: TextIO) -> ReproduceReport:
+    """Write one edition's index and ledger, print its summary and re-check its verdicts."""
+    names = [p.stem for p in plan.notebooks]
+    write_index(plan.build, names, budget=budget, wall_seconds=elapsed, edition=plan.edition)
+    records = collect_claims(plan.build, names, plan.edition)
+    ordered = [results[p] for p in plan.chosen]
+    n_fail = sum(not r.ok for r in ordered)
+    print(f"\n{len(ordered)} notebook(s) in {elapsed:.1f} s ({plan.edition} edition): {len(ordered) - n_fail} ok, "
+          f"{n_fail} failed; see {plan.build / 'index.html'}", file=out)
+    print(f"\nClaim ledger ({plan.build / 'claims.html'}):", file=out)
+    print(_claims.format_table(records), file=out, flush=True)
+    problems = _claims.recheck(records)
+    for line in problems:
+        print(f"recheck FAILED: {line}", file=out)
+    print(f"recheck: {len(records) - len(problems)} of {len(records)} verdicts reproduced from their stored records",
+          file=out, flush=True)
+    return ReproduceReport(build=plan.build, results=ordered, seconds=elapsed, recheck_problems=problems,
+                           edition=plan.edition)
+
+
+def _checked_options(timeout: float, jobs: int, budget: float) -> tuple[float, int, float]:
+    return check_positive(timeout, "timeout"), check_int(jobs, "jobs", minimum=1), check_positive(budget, "budget")
 
 
 def reproduce(
@@ -606,54 +699,21 @@ def reproduce(
     -------
     ReproduceReport
         The runs, their time and the re-check's problems.
+
+    Raises
+    ------
+    ValueError
+        If ``timeout``, ``jobs``, ``budget`` or ``edition`` is out of range.
+    FileNotFoundError
+        If the folder holds no notebook.
+    UnknownNotebookError
+        If ``only`` names no notebook of the folder.
     """
     out = out or sys.stdout
-    edition = check_language(edition, "edition")
-    timeout = check_positive(timeout, "timeout")
-    budget = check_positive(budget, "budget")
-    jobs = check_int(jobs, "jobs", minimum=1)
-    folder = Path(notebooks_dir) if notebooks_dir is not None else default_notebooks_dir()
-    all_nbs = find_notebooks(folder)
-    if not all_nbs:
-        raise FileNotFoundError(f"no notebooks (*.ipynb) in {folder}")
-    chosen = select_notebooks(all_nbs, only)
-    build = Path(build) if build is not None else folder.resolve().parent / "build"
-    _Build(build).create()
-    install_mathjax(build)
-
-    width = max((len(p.stem) for p in chosen), default=10)
-    print(f"fogbook reproduce: {len(chosen)} notebook(s) from {folder} -> {build}", file=out, flush=True)
-    t0 = time.perf_counter()
-    results: dict[Path, NotebookResult] = {}
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(run_notebook, p, build, timeout=timeout, edition=edition): p for p in chosen}
-        for done, fut in enumerate(as_completed(futures), start=1):
-            r = fut.result()
-            results[futures[fut]] = r
-            print(_progress_line(done, len(chosen), r, width, budget), file=out, flush=True)
-    elapsed = time.perf_counter() - t0
-
-    names = [p.stem for p in all_nbs]
-    write_index(build, names, budget=budget, wall_seconds=elapsed, edition=edition)
-    records = collect_claims(build, names, edition)
-    ordered = [results[p] for p in chosen]
-    n_fail = sum(not r.ok for r in ordered)
-    print(f"\n{len(ordered)} notebook(s) in {elapsed:.1f} s: {len(ordered) - n_fail} ok, {n_fail} failed"
-          f"; see {build / 'index.html'}", file=out)
-    print(f"\nClaim ledger ({build / 'claims.html'}):", file=out)
-    print(_claims.format_table(records), file=out, flush=True)
-    problems = _claims.recheck(records)
-    for line in problems:
-        print(f"recheck FAILED: {line}", file=out)
-    print(f"recheck: {len(records) - len(problems)} of {len(records)} verdicts reproduced from their stored records",
-          file=out, flush=True)
-    # the reference documents this package, so it comes with the project's own notebooks (not a lecturer's
-    # folder or the tests' scratch notebooks); a partial run makes it only when it is missing
-    own_notebooks = folder.resolve() == default_notebooks_dir().resolve()
-    if edition == "en" and own_notebooks and (only is None or not (build / "api" / "index.html").is_file()):
-        _write_api_reference(build, out)
-    return ReproduceReport(build=build, results=ordered, seconds=elapsed, recheck_problems=problems,
-                           edition=edition)
+    timeout, jobs, budget = _checked_options(timeout, jobs, budget)
+    plan = _plan(notebooks_dir, build, only, edition, out)
+    [(results, elapsed)] = _run_plans([plan], jobs=jobs, timeout=timeout, budget=budget, out=out)
+    return _finish(plan, results, elapsed, budget, out)
 
 
 def reproduce_editions(
@@ -663,9 +723,11 @@ def reproduce_editions(
     lang: str = "all",
     only: Iterable[str] | None = None,
     out: TextIO | None = None,
-    **options,
+    timeout: float = 600.0,
+    jobs: int = 1,
+    budget: float = DEFAULT_BUDGET_S,
 ) -> list[ReproduceReport]:
-    """:func:`reproduce` each edition ``lang`` asks for.
+    """:func:`reproduce` each edition ``lang`` asks for, all of them in one pool of ``jobs`` workers.
 
     The English notebooks of ``notebooks_dir`` go into ``build``, the Chinese ones of ``notebooks_dir/zh`` into
     ``build/zh``.
@@ -682,8 +744,8 @@ def reproduce_editions(
         Run only notebooks whose name contains one of these, in each edition.
     out : text stream, optional
         Where progress lines go (default ``sys.stdout``).
-    **options
-        ``timeout``, ``jobs``, ``budget`` of :func:`reproduce`, for each edition.
+    timeout, jobs, budget
+        As for :func:`reproduce`; ``jobs`` workers serve both editions.
 
     Returns
     -------
@@ -692,25 +754,31 @@ def reproduce_editions(
 
     Raises
     ------
+    ValueError
+        If ``lang``, ``timeout``, ``jobs`` or ``budget`` is out of range.
     UnknownNotebookError
         If a name of ``only`` matches in neither edition.
     """
+    out = out or sys.stdout
     if lang != "all":
         lang = check_language(lang, "lang")
+    timeout, jobs, budget = _checked_options(timeout, jobs, budget)
     folder = Path(notebooks_dir) if notebooks_dir is not None else default_notebooks_dir()
     build = Path(build) if build is not None else folder.resolve().parent / "build"
     places = {"en": (folder, build), "zh": (folder / "zh", build / "zh")}
     # "all": a notebook folder without a zh/ of Chinese notebooks (e.g. one's own) builds English only
     chosen = (tuple(e for e in LANGUAGES if e == "en" or places[e][0].is_dir() and find_notebooks(places[e][0]))
               if lang == "all" else (lang,))
-    if not only:
-        return [reproduce(places[e][0], places[e][1], out=out, edition=e, **options) for e in chosen]
-    # --only may name a notebook one edition lacks (not yet translated): each edition runs what it has
-    subsets = {e: _names_in(places[e][0], only) for e in chosen}
-    if not any(subsets.values()):
-        select_notebooks(find_notebooks(places[chosen[0]][0]), only)       # raises, listing the notebooks
-    return [reproduce(places[e][0], places[e][1], only=subsets[e], out=out, edition=e, **options)
-            for e in chosen if subsets[e]]
+    if only:
+        # --only may name a notebook one edition lacks (not yet translated): each edition runs what it has
+        subsets = {e: _names_in(places[e][0], only) for e in chosen}
+        if not any(subsets.values()):
+            select_notebooks(find_notebooks(places[chosen[0]][0]), only)       # raises, listing the notebooks
+        plans = [_plan(*places[e], subsets[e], e, out) for e in chosen if subsets[e]]
+    else:
+        plans = [_plan(*places[e], None, e, out) for e in chosen]
+    runs = _run_plans(plans, jobs=jobs, timeout=timeout, budget=budget, out=out)
+    return [_finish(plan, results, elapsed, budget, out) for plan, (results, elapsed) in zip(plans, runs)]
 
 
 def _names_in(folder: Path, only: Iterable[str]) -> list[str]:
