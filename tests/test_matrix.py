@@ -13,12 +13,17 @@ import pytest
 from packaging.requirements import Requirement
 from packaging.version import Version
 
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: tomli, which pytest itself requires there
+    import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(scope="module")
 def matrix():
-    sys.path.insert(0, str(ROOT / "tools"))        # matrix.py imports its sibling run.py
+    sys.path.insert(0, str(ROOT / "tools"))        # matrix.py imports its siblings run.py and wheelhouse.py
     spec = importlib.util.spec_from_file_location("matrix", ROOT / "tools" / "matrix.py")
     module = importlib.util.module_from_spec(spec)
     sys.modules["matrix"] = module                 # its dataclass looks its module up there
@@ -71,7 +76,7 @@ def test_legs_name_the_interpreters_and_version_choices(matrix, monkeypatch, tmp
 
 
 def test_the_user_facing_extras_are_pinned_and_the_test_tools_are_not(matrix):
-    project = matrix.tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
     names = {Requirement(r).name for r in matrix.declared_dependencies()}
     for extra in ("notebooks", "fastcsv"):
         assert {Requirement(r).name for r in project["optional-dependencies"][extra]} <= names

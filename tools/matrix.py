@@ -4,8 +4,8 @@ core dependencies, and on the newest Python with the newest releases (issue 26, 
     python tools/matrix.py [oldest|newest ...] [--python-oldest PATH] [--python-newest PATH] [--workers N]
 
 Each leg creates (anew) a virtual environment in ``build/matrix/<leg>/``, installs fogbook into it (editable,
-with the extras every checkout installs, and ``fastcsv``) and runs the unit tests and every notebook through nbval; the
-real-browser tests are left out (``-m "not browser"``). The legs run one after the other.
+with the extras every checkout installs, and ``fastcsv``) and runs the unit tests and every notebook through
+nbval; the real-browser tests are left out (``-m "not browser"``). The legs run one after the other.
 
 * ``oldest``: the oldest Python ``requires-python`` allows, with each core dependency (``[project]
   dependencies``) and each requirement of the user-facing extras :data:`PINNED_EXTRAS` pinned to its
@@ -29,14 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from run import BASE_EXTRAS, ROOT, venv_python
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python 3.10: tomli where it is installed (pytest requires it), else pip's copy
-    try:
-        import tomli as tomllib
-    except ModuleNotFoundError:
-        from pip._vendor import tomli as tomllib
+from wheelhouse import requirements
 
 MATRIX_DIR = ROOT / "build" / "matrix"
 #: the packages whose installed versions each leg reports
@@ -84,10 +77,8 @@ def lower_bound_pins(dependencies: list[str]) -> list[str]:
 def declared_dependencies(pyproject: Path = ROOT / "pyproject.toml",
                           extras: tuple[str, ...] = PINNED_EXTRAS) -> list[str]:
     """The core dependencies ``[project] dependencies`` of ``pyproject`` and the requirements of its optional
-    dependency groups ``extras``."""
-    project = tomllib.loads(pyproject.read_text(encoding="utf-8"))["project"]
-    return [*project["dependencies"],
-            *(requirement for extra in extras for requirement in project["optional-dependencies"][extra])]
+    dependency groups ``extras`` (read as ``tools/wheelhouse.py`` lists them)."""
+    return requirements(extras, pyproject)
 
 
 def legs(pythons: dict[str, str]) -> dict[str, Leg]:
